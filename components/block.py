@@ -1,0 +1,92 @@
+"""The one interface every steppable component offers to a master.
+
+A block owns a flat table of values keyed by interface name. Parameters and inputs
+are written into it; `initialize` validates parameters and builds the model;
+`do_step` advances from t to t + h and refreshes the outputs in the table.
+The FMU adapter and the orchestrator's in-process backend both drive blocks
+through exactly these calls, which is why their results are identical.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+from .errors import ParameterError, QuadloadError
+from .interface import Interface
+
+
+class CallingSequenceError(QuadloadError):
+    """A call that the block's life cycle does not allow at this point."""
+
+
+class Block:
+    interface: Interface
+
+    def __init__(self):
+        self.values: dict[str, Any] = {v.name: v.start for v in self.interface.variables}
+        self._causality = {v.name: v.causality for v in self.interface.variables}
+        self.initialized = False
+
+    # -- values -----------------------------------------------------------------
+    def set(self, name: str, value) -> None:
+        causality = self._causality.get(name)
+        if causality is None:
+            raise ParameterError(name, f"no such variable in {self.interface.model_name}")
+        if causality == "output":
+            raise CallingSequenceError(f"{name} is an output of {self.interface.model_name}; it cannot be set")
+        if causality == "parameter" and self.initialized:
+            raise CallingSequenceError(f"parameter {name} cannot change after initialisation")
+        self.values[name] = value
+
+    def get(self, name: str):
+        try:
+            return self.values[name]
+        except KeyError:
+            raise ParameterError(name, f"no such variable in {self.interface.model_name}") from None
+
+    def param_vector(self, names) -> list[float]:
+        """Real parameters by name, rejecting NaN/Inf with the parameter's name."""
+        out = []
+        for n in names:
+            x = float(self.values[n])
+            if not math.isfinite(x):
+                raise ParameterError(n, f"must be a finite number, got {x}")
+            out.append(x)
+        return out
+
+    # -- life cycle ---------------------------------------------------------------
+    def initialize(self, start_time: float = 0.0) -> None:
+        self.setup(start_time)
+        self.initialized = True
+
+    def step(self, t: float, h: float) -> None:
+        if not self.initialized:
+            raise CallingSequenceError(f"{self.interface.model_name}: do_step before initialisation")
+        self.do_step(t, h)
+
+    # -- to implement -------------------------------------------------------------
+    def setup(self, start_time: float) -> None:
+        """Validate parameters, build the model, and publish outputs at start_time."""
+        raise NotImplementedError
+
+    def do_step(self, t: float, h: float) -> None:
+        raise NotImplementedError
+
+    # -- state (roll-back) ----------------------------------------------------------
+    def get_state(self) -> dict:
+        """Everything needed to resume: values and hidden state (deep copy)."""
+        return copy.deepcopy({"values": self.values, "hidden": self.hidden_state(),
+                              "initialized": self.initialized})
+
+    def set_state(self, state: dict) -> None:
+        state = copy.deepcopy(state)
+        self.values = state["values"]
+        self.initialized = state["initialized"]
+        self.restore_hidden_state(state["hidden"])
+
+    def hidden_state(self) -> Any:
+        return None
+
+    def restore_hidden_state(self, hidden: Any) -> None:
+        pass

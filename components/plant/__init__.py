@@ -1,0 +1,1 @@
+"""The load-cable-quadrotor plant: parameters, state, two elastic formulations, the reduced model."""

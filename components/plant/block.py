@@ -1,0 +1,175 @@
+"""Plant and PlantReduced as steppable blocks (see components/block.py)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..block import Block
+from ..errors import NumericalError, ParameterError
+from ..interface import mat, vec
+from .cartesian import CartesianIntegrator
+from .coordinates import CoordinateIntegrator
+from .interface import plant_interface
+from .mechanics import elastic_energy, kinetic_energy
+from .params import PlantParams
+from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
+
+
+class _PlantBlock(Block):
+    reduced = False
+
+    def __init__(self, n: int = 4):
+        self.n = n
+        self.interface = plant_interface(n, self.reduced)
+        super().__init__()
+        j = range(1, n + 1)
+        self._in_f = [f"quad[{k}].f" for k in j]
+        self._in_M = [vec(f"quad[{k}].M") for k in j]
+        self._out_names = (vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a")
+                           + vec("load.dOmega"))
+        for k in j:
+            self._out_names += vec(f"cable[{k}].q") + vec(f"cable[{k}].omega") + [
+                f"cable[{k}].l", f"cable[{k}].dl", f"cable[{k}].tension"]
+        for k in j:
+            self._out_names += vec(f"quad[{k}].x") + vec(f"quad[{k}].v") + mat(f"quad[{k}].R") + vec(f"quad[{k}].Omega")
+        self._out_names += ["energy.kinetic", "energy.potential"]
+
+    # -- parameters -------------------------------------------------------------------------
+    def _m(self, name):
+        return np.array(self.param_vector(mat(name))).reshape(3, 3)
+
+    def _v(self, name):
+        return np.array(self.param_vector(vec(name)))
+
+    def params(self) -> PlantParams:
+        v = self.values
+        kw = {}
+        if not self.reduced:
+            kw = dict(k=v["cable.k"], c=v["cable.c"], tension_only=bool(v["cable.tension_only"]))
+        r = np.array([self._v(f"attach[{j}].r") for j in range(1, self.n + 1)])
+        scalars = self.param_vector(["m_L", "m_Q", "L", "g"])
+        return PlantParams(m_L=scalars[0], J_L=self._m("J_L"), m_Q=scalars[1], J_Q=self._m("J_Q"),
+                           L=scalars[2], g=scalars[3], r=r, **kw)
+
+    def initial_state(self, p: PlantParams) -> CoordState:
+        js = range(1, self.n + 1)
+        if self.reduced:
+            l, dl = np.full(self.n, p.L), np.zeros(self.n)
+        else:
+            l = np.array(self.param_vector([f"init.cable[{j}].l" for j in js]))
+            dl = np.array(self.param_vector([f"init.cable[{j}].dl" for j in js]))
+        s = CoordState(self._v("init.load.x"), self._v("init.load.v"), self._m("init.load.R"), self._v("init.load.Omega"),
+                       np.array([self._v(f"init.cable[{j}].q") for j in js]),
+                       np.array([self._v(f"init.cable[{j}].omega") for j in js]), l, dl,
+                       np.array([self._m(f"init.quad[{j}].R") for j in js]),
+                       np.array([self._v(f"init.quad[{j}].Omega") for j in js]))
+        s.validate(self.n)
+        return s
+
+    def _max_step(self) -> float:
+        h = float(self.values["integrator.max_step"])
+        if not (h > 0 and np.isfinite(h)):
+            raise ParameterError("integrator.max_step", f"must be a positive finite number of seconds, got {h}")
+        return h
+
+    # -- life cycle ---------------------------------------------------------------------------
+    def setup(self, start_time: float) -> None:
+        self.p = self.params()
+        self.integrator = self.make_integrator(self.p)
+        self.load_state(self.initial_state(self.p))
+        self.publish(start_time)
+
+    def inputs(self, t: float) -> Inputs:
+        v = self.values
+        try:
+            u = Inputs(np.array([v[k] for k in self._in_f], dtype=float),
+                       np.array([[v[k] for k in row] for row in self._in_M], dtype=float),
+                       np.array([v[k] for k in vec("dist.F")], dtype=float),
+                       np.array([v[k] for k in vec("dist.M")], dtype=float))
+        except (TypeError, ValueError) as e:
+            raise NumericalError(f"{self.interface.model_name}: non-numeric input at t = {t}: {e}") from None
+        for name, a in (("quad[j].f", u.f), ("quad[j].M", u.M), ("dist.F", u.F_d), ("dist.M", u.M_d)):
+            if not np.all(np.isfinite(a)):
+                raise NumericalError(f"{self.interface.model_name}: input {name} is not finite at t = {t}: {a.tolist()}")
+        return u
+
+    def do_step(self, t: float, h: float) -> None:
+        u = self.inputs(t)
+        self.integrator.step(u, h)
+        self.publish(t + h, u)
+
+    def publish(self, t: float, u: Inputs | None = None) -> None:
+        p = self.p
+        u = u if u is not None else self.inputs(t)
+        b, (q, omega, l, dl) = self.bodies_and_cables()
+        a, dOm, T = self.integrator.accelerations(u)
+        kin = kinetic_energy(p, b)
+        pot = float(p.g * (p.m_L * b.x_L[2] + p.m_Q * np.sum(b.x_Q[:, 2]))) + elastic_energy(p, l)
+        parts = [b.x_L, b.v_L, b.R_L.ravel(), b.Omega_L, a, dOm]
+        cab = np.column_stack([q, omega, l, dl, T]).ravel()
+        quads = np.column_stack([b.x_Q, b.v_Q, b.R_Q.reshape(self.n, 9), b.Omega_Q]).ravel()
+        out = np.concatenate(parts + [cab, quads, [kin, pot]])
+        if not np.all(np.isfinite(out)):
+            bad = [nm for nm, x in zip(self._out_names, out) if not np.isfinite(x)]
+            raise NumericalError(f"{self.interface.model_name}: state became non-finite at t = {t:.6g} s "
+                                 f"({', '.join(bad[:4])}{'...' if len(bad) > 4 else ''})")
+        self.values.update(zip(self._out_names, out.tolist()))
+
+    def hidden_state(self):
+        return self.integrator.hidden()
+
+    def restore_hidden_state(self, hidden) -> None:
+        if hidden is not None:
+            if not hasattr(self, "integrator"):
+                self.p = self.params()
+                self.integrator = self.make_integrator(self.p)
+            self.integrator.restore(hidden)
+
+
+class ElasticPlant(_PlantBlock):
+    """Elastic cables. `formulation` 'cartesian' (production) or 'coordinates' (the paper's, as oracle)."""
+
+    def __init__(self, n: int = 4, formulation: str = "cartesian"):
+        if formulation not in ("cartesian", "coordinates"):
+            raise ParameterError("formulation", "must be 'cartesian' or 'coordinates'")
+        self.formulation = formulation
+        super().__init__(n)
+
+    def make_integrator(self, p):
+        if self.formulation == "coordinates":
+            return CoordinateIntegrator(p, reduced=False, max_step=self._max_step())
+        order = int(self.values["integrator.order"])
+        if order not in (2, 4):
+            raise ParameterError("integrator.order", f"must be 2 or 4, got {order}")
+        return CartesianIntegrator(p, order=order, max_step=self._max_step())
+
+    def load_state(self, s: CoordState) -> None:
+        self.integrator.load(s if self.formulation == "coordinates" else to_bodies(self.p, s))
+
+    def bodies_and_cables(self):
+        if self.formulation == "coordinates":
+            s = self.integrator.state()
+            return to_bodies(self.p, s), (s.q, s.omega, s.l, s.dl)
+        b = self.integrator.bodies()
+        return b, cable_kinematics(self.p, b)
+
+    def coords(self) -> CoordState:
+        b, _ = self.bodies_and_cables()
+        return to_coords(self.p, b)
+
+
+class ReducedPlant(_PlantBlock):
+    """Inelastic cables of constant length L; the tension is the constraint force."""
+    reduced = True
+
+    def make_integrator(self, p):
+        return CoordinateIntegrator(p, reduced=True, max_step=self._max_step())
+
+    def load_state(self, s: CoordState) -> None:
+        self.integrator.load(s)
+
+    def bodies_and_cables(self):
+        s = self.integrator.state()
+        return to_bodies(self.p, s), (s.q, s.omega, s.l, s.dl)
+
+    def coords(self) -> CoordState:
+        return self.integrator.state()

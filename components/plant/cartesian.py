@@ -1,0 +1,198 @@
+"""Elastic plant as Cartesian bodies, integrated by a momentum-conserving splitting.
+
+Each quadrotor is a point mass (with an attitude) tied to its attachment point on the load
+by a spring-damper along the cable. The force is central and equal-and-opposite, so a
+splitting of the Hamiltonian into kicks (forces) and drifts (free flight of every body)
+conserves linear and angular momentum to round-off:
+
+- kick: velocities and body angular momenta change by h * force, positions fixed;
+- drift: x += h v, and each rigid body rotates freely. The free rigid body is split once more
+  along its principal axes (rotations about a body axis are exact), so R stays on SO(3) and the
+  spatial angular momentum R Pi is kept exactly.
+
+One step is  kick_explicit(h/2) . drift(h) . kick_implicit(h/2).  The first kick evaluates the
+damper at the old velocities, the last one at the new velocities (a linear n x n solve with the
+cables' Delassus matrix). Each kick is the other's adjoint, so the step is symmetric (order 2,
+Stoermer-Verlet for c = 0, and the damper alone is integrated by the A-stable trapezoidal rule);
+the Yoshida triple jump of it has order 4.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..manifold import E3, cross
+from .mechanics import tension
+from .params import PlantParams
+from .state import BodyState, Inputs
+
+_CBRT2 = 2.0 ** (1.0 / 3.0)
+YOSHIDA = (1.0 / (2.0 - _CBRT2), -_CBRT2 / (2.0 - _CBRT2), 1.0 / (2.0 - _CBRT2))
+# Largest omega_max * h for each order: inside the stability interval (2 for Verlet,
+# about 1.57 for the Yoshida composition) with a margin, and small enough that the fastest
+# cable mode keeps a relative energy error below ~1e-4 of its own energy.
+STABLE_OMEGA_H = {2: 0.5, 4: 0.5}
+# symmetric Strang splitting of the free rigid body over its principal axes
+_AXES = ((0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5))
+
+
+def _principal(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    I, V = np.linalg.eigh(J)
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    return I, V
+
+
+class CartesianIntegrator:
+    """Owns the state in principal-axis frames; converts to/from BodyState at the boundary."""
+
+    def __init__(self, p: PlantParams, order: int = 4, max_step: float = 1e-3):
+        if order not in (2, 4):
+            raise ValueError("integrator.order must be 2 or 4")
+        self.p, self.order, self.max_step = p, order, max_step
+        n = p.n
+        I_L, self.V_L = _principal(p.J_L)
+        I_Q, self.V_Q = _principal(p.J_Q)
+        self.I = np.vstack([I_L, np.tile(I_Q, (n, 1))])     # (n+1, 3) principal inertias
+        self.r = p.r @ self.V_L                               # attachment points, load principal frame
+        self.e3_Q = self.V_Q.T @ E3                           # thrust axis, quad principal frame
+        self.g_vec = -p.g * E3
+        omega_max = math.sqrt(p.k * p.inverse_mass_bound())
+        self.h_stable = STABLE_OMEGA_H[order] / omega_max
+
+    # -- state conversion --------------------------------------------------------------
+    def load(self, b: BodyState) -> None:
+        n = self.p.n
+        self.x_L, self.v_L = b.x_L.copy(), b.v_L.copy()
+        self.x_Q, self.v_Q = b.x_Q.copy(), b.v_Q.copy()
+        self.R = np.empty((n + 1, 3, 3))
+        self.R[0] = b.R_L @ self.V_L
+        self.R[1:] = b.R_Q @ self.V_Q
+        Om = np.vstack([b.Omega_L @ self.V_L, b.Omega_Q @ self.V_Q])
+        self.Pi = self.I * Om
+
+    def bodies(self) -> BodyState:
+        Om = self.Pi / self.I
+        return BodyState(self.x_L.copy(), self.v_L.copy(), self.R[0] @ self.V_L.T, self.V_L @ Om[0],
+                         self.x_Q.copy(), self.v_Q.copy(), self.R[1:] @ self.V_Q.T, Om[1:] @ self.V_Q.T)
+
+    def hidden(self) -> dict:
+        return {k: getattr(self, k).tolist() for k in ("x_L", "v_L", "x_Q", "v_Q", "R", "Pi")}
+
+    def restore(self, h: dict) -> None:
+        for k, v in h.items():
+            setattr(self, k, np.array(v, dtype=float))
+
+    # -- forces ---------------------------------------------------------------------------
+    def _geometry(self):
+        RL = self.R[0]
+        d = self.x_L + self.r @ RL.T - self.x_Q
+        l = np.sqrt(np.einsum("ij,ij->i", d, d))
+        q = d / l[:, None]
+        qb = q @ RL                                           # q in the load principal frame
+        b = cross(self.r, qb)                              # row j: generalized direction on Pi_L
+        return l, q, b
+
+    def _dl(self, q, b):
+        Om_L = self.Pi[0] / self.I[0]
+        return q @ self.v_L + b @ Om_L - np.einsum("ij,ij->i", q, self.v_Q)
+
+    def _impulse(self, T, q, b, h):
+        """Velocity change of the generalized force -G^T T over time h."""
+        self.v_L -= (h / self.p.m_L) * (T @ q)
+        self.Pi[0] -= h * (T @ b)
+        self.v_Q += (h / self.p.m_Q) * (T[:, None] * q)
+
+    def _external(self, u: Inputs, h):
+        p = self.p
+        self.v_L += h * (self.g_vec + u.F_d / p.m_L)
+        self.Pi[0] += h * (u.M_d @ self.V_L)
+        thrust = self.R[1:] @ self.e3_Q
+        self.v_Q += h * (self.g_vec + (u.f / p.m_Q)[:, None] * thrust)
+        self.Pi[1:] += h * (u.M @ self.V_Q)
+
+    def _kick_explicit(self, u: Inputs, h):
+        l, q, b = self._geometry()
+        T = tension(self.p, l, self._dl(q, b))
+        self._external(u, h)
+        self._impulse(T, q, b, h)
+
+    def _kick_implicit(self, u: Inputs, h):
+        """Kick with the damper at the *new* velocities: (I + h c W) dl+ = dl*, W = G M^-1 G^T.
+
+        Tension-only cables: a taut cable whose tension would come out negative is slack for this
+        kick (no spring, no damper), and the solve is repeated without it (at most n times).
+        """
+        p = self.p
+        l, q, b = self._geometry()
+        stretch = l - p.L
+        active = stretch > 0 if p.tension_only else np.ones(len(l), bool)
+        W = None
+        saved = (self.v_L.copy(), self.Pi.copy(), self.v_Q.copy())
+        for _ in range(len(l) + 1):
+            self.v_L[:], self.Pi[:], self.v_Q[:] = saved
+            self._external(u, h)
+            spring = np.where(active, p.k * stretch, 0.0)
+            self._impulse(spring, q, b, h)
+            if p.c == 0.0:
+                return
+            if W is None:
+                W = (q @ q.T) / p.m_L + (b / self.I[0]) @ b.T + np.eye(len(l)) / p.m_Q
+            idx = np.flatnonzero(active)
+            T_d = np.zeros(len(l))
+            if len(idx):
+                A = np.eye(len(idx)) + (h * p.c) * W[np.ix_(idx, idx)]
+                T_d[idx] = p.c * np.linalg.solve(A, self._dl(q, b)[idx])
+            self._impulse(T_d, q, b, h)
+            if not p.tension_only:
+                return
+            pushing = active & (spring + T_d < 0)
+            if not pushing.any():
+                return
+            active &= ~pushing
+
+    def _drift(self, h):
+        self.x_L += h * self.v_L
+        self.x_Q += h * self.v_Q
+        R, Pi, I = self.R, self.Pi, self.I
+        for axis, frac in _AXES:
+            # exact flow of Pi_a^2 / (2 I_a): rotation about body axis a by h Pi_a / I_a,
+            # written on the two affected columns of R and components of Pi
+            i, j = (axis + 1) % 3, (axis + 2) % 3
+            th = (frac * h) * Pi[:, axis] / I[:, axis]
+            c, s = np.cos(th), np.sin(th)
+            Ri, Rj = R[:, :, i].copy(), R[:, :, j]
+            R[:, :, i] = c[:, None] * Ri + s[:, None] * Rj
+            R[:, :, j] = c[:, None] * Rj - s[:, None] * Ri
+            Pii = Pi[:, i].copy()
+            Pi[:, i] = c * Pii + s * Pi[:, j]
+            Pi[:, j] = c * Pi[:, j] - s * Pii
+
+    def _verlet(self, u: Inputs, h):
+        self._kick_explicit(u, 0.5 * h)
+        self._drift(h)
+        self._kick_implicit(u, 0.5 * h)
+
+    # -- public ---------------------------------------------------------------------------
+    def substeps(self, h: float) -> int:
+        return max(1, math.ceil(h / min(self.max_step, self.h_stable) - 1e-9))
+
+    def step(self, u: Inputs, h: float) -> None:
+        """Advance by h with inputs held constant (zero-order hold)."""
+        m = self.substeps(h)
+        hs = h / m
+        weights = YOSHIDA if self.order == 4 else (1.0,)
+        for _ in range(m):
+            for w in weights:
+                self._verlet(u, w * hs)
+
+    def accelerations(self, u: Inputs):
+        """Load acceleration (inertial) and angular acceleration (body) at the current state."""
+        p = self.p
+        l, q, b = self._geometry()
+        T = tension(p, l, self._dl(q, b))
+        a = self.g_vec + (u.F_d - T @ q) / p.m_L
+        Om = self.Pi[0] / self.I[0]
+        tau = u.M_d @ self.V_L - T @ b - cross(Om, self.Pi[0])
+        return a, self.V_L @ (tau / self.I[0]), T

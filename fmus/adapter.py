@@ -1,0 +1,254 @@
+"""FMI 2.0 co-simulation face of a Block, on pythonfmu's Fmi2Slave: mapping only, no physics.
+
+fmus/build.py copies this module next to a private copy of `components` inside each FMU, and the
+generated entry module subclasses `BlockSlave` with a `make_block()`. Keep it free of module-level
+mutable state: every FMU built from the same source shares this module in a host process.
+
+How pythonfmu 0.7.0's C++ wrapper turns Python outcomes into FMI statuses (measured):
+- a method returns normally -> fmi2OK; `do_step` returning False -> fmi2Discard;
+- a method raises -> fmi2Fatal, logged with the exception's repr; the instance keeps working.
+There is no way to return fmi2Error from Python. So `do_step` logs and returns False (the master
+sees Discard and can roll back or stop), while errors in set/get/initialisation raise (Fatal).
+"""
+from __future__ import annotations
+
+import types
+import uuid
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Fmi2Slave
+from pythonfmu import __version__ as PYTHONFMU_VERSION
+from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+# SI base-unit exponents (FMI 2.0 BaseUnit) of every unit an interface may use.
+UNITS = types.MappingProxyType({
+    "1": {},
+    "rad": {"rad": 1},
+    "m": {"m": 1},
+    "s": {"s": 1},
+    "kg": {"kg": 1},
+    "1/s": {"s": -1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+})
+
+_SCALAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+              "output": Fmi2Causality.output}
+
+
+class _VariableTable(dict):
+    """pythonfmu's `vars`, with an error that names the model for an unknown value reference."""
+
+    def __init__(self, model: str):
+        super().__init__()
+        self.model = model
+
+    def __missing__(self, vr):
+        raise KeyError(f"{self.model}: no variable has value reference {vr}")
+
+
+class BlockSlave(Fmi2Slave):
+    """Generated subclasses define `make_block()`; the class name is the model identifier."""
+
+    def make_block(self):
+        raise NotImplementedError
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.block = self.make_block()
+        iface = self.block.interface
+        self.description = iface.description
+        # Deterministic: the generated module's name carries a hash of everything the FMU contains.
+        self.guid = uuid.uuid5(uuid.NAMESPACE_URL, f"quadload:{type(self).__module__}")
+        self.vars = _VariableTable(self.modelName)
+        self.start_time = 0.0
+        self.failed = False
+        for v in iface.variables:
+            self.register_variable(self._scalar(v), nested=False)
+
+    def _scalar(self, v):
+        if v.type == "Real":
+            variability = Fmi2Variability.fixed if v.causality == "parameter" else Fmi2Variability.continuous
+        else:
+            variability = Fmi2Variability.fixed if v.causality == "parameter" else Fmi2Variability.discrete
+        name = v.name
+        return _SCALAR[v.type](
+            name, causality=_CAUSALITY[v.causality], variability=variability, description=v.description,
+            getter=lambda: self.block.values[name],
+            setter=lambda x: self.block.set(name, x))
+
+    # -- life cycle -----------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self.start_time = float(start_time)
+
+    def exit_initialization_mode(self):
+        try:
+            self.block.initialize(self.start_time)
+        except Exception as e:
+            msg = f"{self.modelName} initialisation failed: {type(e).__name__}: {e}"
+            self.error(msg)
+            raise RuntimeError(_printf_safe(msg)) from e  # the wrapper logs its repr
+
+    def do_step(self, current_time, step_size):
+        if self.failed:
+            self.error(f"{self.modelName}: do_step after a failed step; restore a state or reset first")
+            return False
+        try:
+            self.block.step(current_time, step_size)
+            return True
+        except Exception as e:
+            self.failed = True
+            self.error(f"{self.modelName}.do_step(t={current_time!r}, h={step_size!r}) failed: "
+                       f"{type(e).__name__}: {e}")
+            return False
+
+    def error(self, msg: str):
+        self.log(_printf_safe(msg), Fmi2Status.error)
+
+    # -- FMU state: plain JSON-able structures, also in memory, so serialising is json.dumps ----
+    def _get_fmu_state(self):
+        return {"block": encode(self.block.get_state()), "start_time": self.start_time, "failed": self.failed}
+
+    def _set_fmu_state(self, state):
+        self.block.set_state(decode(state["block"]))
+        self.start_time = state["start_time"]
+        self.failed = state["failed"]
+
+    # -- modelDescription.xml ----------------------------------------------------------
+    def to_xml(self, model_options=None) -> Element:
+        return model_description(self.block.interface, self.modelName, str(self.guid), self.log_categories)
+
+
+def _printf_safe(msg: str) -> str:
+    # pythonfmu hands the text to the host's logger as its printf format string
+    return msg.replace("%", "%%")
+
+
+# ======================================================================================
+def model_description(iface, identifier: str, guid: str, log_categories) -> Element:
+    """The whole modelDescription (pythonfmu's own lacks units, dependencies and InitialUnknowns)."""
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": identifier, "guid": f"{{{guid}}}", "description": iface.description,
+        "generationTool": f"quadload fmus (PythonFMU {PYTHONFMU_VERSION})",
+        "variableNamingConvention": "structured"})
+    SubElement(root, "CoSimulation", {
+        "modelIdentifier": identifier, "needsExecutionTool": "true",
+        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true"})
+
+    used = sorted({v.unit for v in iface.variables if v.type == "Real" and v.unit})
+    unknown = [u for u in used if u not in UNITS]
+    if unknown:
+        raise ValueError(f"{identifier}: units {unknown} have no entry in fmus.adapter.UNITS")
+    if used:
+        defs = SubElement(root, "UnitDefinitions")
+        for u in used:
+            SubElement(SubElement(defs, "Unit", name=u), "BaseUnit", {k: str(e) for k, e in UNITS[u].items()})
+
+    cats = SubElement(root, "LogCategories")
+    for name, text in log_categories.items():
+        SubElement(cats, "Category", name=name, description=text)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(iface.default_stop)),
+               stepSize=repr(float(iface.default_step)))
+
+    mv = SubElement(root, "ModelVariables")
+    for vr, v in enumerate(iface.variables):
+        mv.append(_scalar_variable(vr, v, identifier))
+
+    index = {c: [i + 1 for i, v in enumerate(iface.variables) if v.causality == c] for c in _CAUSALITY}
+    # At communication points an output depends on the inputs only through direct feedthrough.
+    # Initial outputs get no `dependencies` (= all knowns: inputs and parameters): a block without
+    # feedthrough may still publish input-driven outputs in initialize (the plant's load.a does).
+    deps = " ".join(map(str, index["input"])) if iface.feedthrough else ""
+    ms = SubElement(root, "ModelStructure")
+    if index["output"]:
+        outputs, initial = SubElement(ms, "Outputs"), SubElement(ms, "InitialUnknowns")
+        for i in index["output"]:
+            SubElement(outputs, "Unknown", index=str(i), dependencies=deps)
+            SubElement(initial, "Unknown", index=str(i))
+    return root
+
+
+def _scalar_variable(vr: int, v, identifier: str) -> Element:
+    attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality}
+    if v.description:
+        attrs["description"] = v.description
+    if v.causality == "parameter":
+        attrs.update(variability="fixed", initial="exact")
+    else:
+        attrs["variability"] = "continuous" if v.type == "Real" else "discrete"
+    if v.causality == "output":
+        attrs["initial"] = "calculated"  # computed by Block.initialize, so no start attribute
+    sv = Element("ScalarVariable", attrs)
+    typed = {}
+    if v.type == "Real" and v.unit:
+        typed["unit"] = v.unit
+    elif v.unit:
+        raise ValueError(f"{identifier}: {v.name} is {v.type}; only Real variables carry units in FMI 2.0")
+    if v.causality != "output":
+        typed["start"] = _xml_value(v.type, v.start)
+    SubElement(sv, v.type, typed)
+    return sv
+
+
+def _xml_value(type_: str, x) -> str:
+    if type_ == "Real":
+        return repr(float(x))  # shortest string that round-trips exactly
+    if type_ == "Boolean":
+        return "true" if x else "false"
+    return str(int(x)) if type_ == "Integer" else str(x)
+
+
+# ======================================================================================
+# JSON-safe encoding of block states: no pickle, exact for floats (repr round-trips; NaN/Inf
+# use Python json's literals). Tagged dicts keep what JSON would lose: tuples, arrays, odd keys.
+def encode(x):
+    if x is None or type(x) in (bool, int, float, str):
+        return x
+    if isinstance(x, np.bool_):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x)
+    if isinstance(x, np.ndarray):
+        if x.dtype.kind not in "biuf":
+            raise TypeError(f"cannot encode an array of dtype {x.dtype} in an FMU state")
+        return {"__ndarray__": x.ravel().tolist(), "dtype": x.dtype.str, "shape": list(x.shape)}
+    if isinstance(x, list):
+        return [encode(i) for i in x]
+    if isinstance(x, tuple):
+        return {"__tuple__": [encode(i) for i in x]}
+    if isinstance(x, dict):
+        if all(isinstance(k, str) and not k.startswith("__") for k in x):
+            return {k: encode(v) for k, v in x.items()}
+        return {"__items__": [[encode(k), encode(v)] for k, v in x.items()]}
+    raise TypeError(f"cannot encode a {type(x).__name__} in an FMU state; use numbers, strings, "
+                    "lists, tuples, dicts or numpy arrays")
+
+
+def decode(x):
+    if isinstance(x, list):
+        return [decode(i) for i in x]
+    if not isinstance(x, dict):
+        return x
+    if "__ndarray__" in x:
+        return np.array(x["__ndarray__"], dtype=np.dtype(x["dtype"])).reshape(x["shape"])
+    if "__tuple__" in x:
+        return tuple(decode(i) for i in x["__tuple__"])
+    if "__items__" in x:
+        return {decode(k): decode(v) for k, v in x["__items__"]}
+    return {k: decode(v) for k, v in x.items()}

@@ -1,0 +1,103 @@
+"""Shared fixtures: FMUs built once per session (by the real CLI, in a subprocess, so the test
+process never imports the build's temporary bundle), and a small FMU2Slave driver."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from ctypes import byref
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TOYS = ("ToyIntegrator", "ToyGain", "ToyFaulty")
+PLANTS = ("Plant", "PlantReduced")
+
+
+def build_fmus(out: Path, names) -> dict[str, Path]:
+    r = subprocess.run([sys.executable, "-m", "fmus.build", "--out", str(out), "--only", *names],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return {n: out / f"{n}.fmu" for n in names}
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("fmus")
+
+
+@pytest.fixture(scope="session")
+def toy_fmus(fmu_dir) -> dict[str, Path]:
+    return build_fmus(fmu_dir, TOYS)
+
+
+@pytest.fixture(scope="session")
+def plant_fmus(fmu_dir) -> dict[str, Path]:
+    return build_fmus(fmu_dir, PLANTS)
+
+
+class Instance:
+    """One co-simulation instance: values by name, and the log messages it sent."""
+
+    def __init__(self, path: Path, unzipdir: Path, name: str):
+        from fmpy import read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+        from fmpy.logging import addLoggerProxy
+
+        md = read_model_description(path)
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+        self.messages: list[tuple[int, str]] = []
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir),
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        # keep the callbacks referenced: the FMU calls them for as long as it lives
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(
+            lambda env, inst, status, cat, msg: self.messages.append((status, msg.decode())))
+        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(self._callbacks))  # formats the printf-style message
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def set(self, **values):
+        self.set_values(values)
+
+    def set_values(self, values: dict):
+        for name, x in values.items():
+            v = self.vars[name]
+            getattr(self.fmu, f"set{v.type}")([v.valueReference], [x])
+
+    def get(self, *names):
+        out = [getattr(self.fmu, f"get{self.vars[n].type}")([self.vars[n].valueReference])[0] for n in names]
+        return out[0] if len(names) == 1 else out
+
+    def init(self, start_time=0.0, **parameters):
+        self.fmu.setupExperiment(startTime=start_time)
+        self.set_values(parameters)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def real_outputs(self) -> list[float]:
+        reals = [self.vars[n].valueReference for n in self.outputs if self.vars[n].type == "Real"]
+        return list(self.fmu.getReal(reals))
+
+    def close(self):
+        self.fmu.freeInstance()
+
+
+@pytest.fixture
+def open_fmu(tmp_path):
+    """open_fmu(path, name="a") -> Instance; all are freed after the test."""
+    from fmpy import extract
+
+    opened, dirs = [], {}
+
+    def _open(path: Path, name: str = "a") -> Instance:
+        if path not in dirs:
+            dirs[path] = extract(str(path), unzipdir=str(tmp_path / path.stem))
+        opened.append(Instance(path, Path(dirs[path]), name))
+        return opened[-1]
+
+    yield _open
+    for inst in reversed(opened):
+        inst.close()
