@@ -138,8 +138,8 @@ class ElasticPlant(_PlantBlock):
         if self.formulation == "coordinates":
             return CoordinateIntegrator(p, reduced=False, max_step=self._max_step())
         order = int(self.values["integrator.order"])
-        if order not in (2, 4):
-            raise ParameterError("integrator.order", f"must be 2 or 4, got {order}")
+        if order not in (0, 2, 4):
+            raise ParameterError("integrator.order", f"must be 0 (automatic), 2 or 4, got {order}")
         return CartesianIntegrator(p, order=order, max_step=self._max_step())
 
     def load_state(self, s: CoordState) -> None:

@@ -29,10 +29,14 @@ from .state import BodyState, Inputs
 
 _CBRT2 = 2.0 ** (1.0 / 3.0)
 YOSHIDA = (1.0 / (2.0 - _CBRT2), -_CBRT2 / (2.0 - _CBRT2), 1.0 / (2.0 - _CBRT2))
-# Largest omega_max * h for each order: inside the stability interval (2 for Verlet,
-# about 1.57 for the Yoshida composition) with a margin, and small enough that the fastest
-# cable mode keeps a relative energy error below ~1e-4 of its own energy.
-STABLE_OMEGA_H = {2: 0.5, 4: 0.5}
+# Largest sub-step, as omega_max * h with omega_max = sqrt(k * lambda_max(W)) the fastest axial
+# cable frequency: inside the stability interval (2 for Verlet, ~1.57 for the Yoshida composition)
+# with a margin. The Yoshida composition takes one negative sub-step, which turns a stiff damper
+# into an amplifier, so order 4 also needs c * lambda_max(W) * h <= 0.5; when that would force a
+# smaller step than the spring does, the automatic choice (order 0) is order 2, whose damper is
+# integrated by the A-stable trapezoidal rule at any c.
+OMEGA_H = {2: 1.0, 4: 0.5}
+DAMPER_H = 0.5
 # symmetric Strang splitting of the free rigid body over its principal axes
 _AXES = ((0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5))
 
@@ -47,10 +51,10 @@ def _principal(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class CartesianIntegrator:
     """Owns the state in principal-axis frames; converts to/from BodyState at the boundary."""
 
-    def __init__(self, p: PlantParams, order: int = 4, max_step: float = 1e-3):
-        if order not in (2, 4):
-            raise ValueError("integrator.order must be 2 or 4")
-        self.p, self.order, self.max_step = p, order, max_step
+    def __init__(self, p: PlantParams, order: int = 0, max_step: float = 1e-3):
+        if order not in (0, 2, 4):
+            raise ValueError("integrator.order must be 0 (automatic), 2 or 4")
+        self.p, self.max_step = p, max_step
         n = p.n
         I_L, self.V_L = _principal(p.J_L)
         I_Q, self.V_Q = _principal(p.J_Q)
@@ -58,8 +62,13 @@ class CartesianIntegrator:
         self.r = p.r @ self.V_L                               # attachment points, load principal frame
         self.e3_Q = self.V_Q.T @ E3                           # thrust axis, quad principal frame
         self.g_vec = -p.g * E3
-        omega_max = math.sqrt(p.k * p.inverse_mass_bound())
-        self.h_stable = STABLE_OMEGA_H[order] / omega_max
+        lam = p.inverse_mass_bound()
+        omega_max, damp_max = math.sqrt(p.k * lam), p.c * lam
+        h4 = OMEGA_H[4] / omega_max if damp_max == 0 else min(OMEGA_H[4] / omega_max, DAMPER_H / damp_max)
+        if order == 0:
+            order = 4 if h4 >= min(max_step, OMEGA_H[4] / omega_max) else 2
+        self.order = order
+        self.h_stable = h4 if order == 4 else OMEGA_H[2] / omega_max
 
     # -- state conversion --------------------------------------------------------------
     def load(self, b: BodyState) -> None:

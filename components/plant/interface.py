@@ -60,7 +60,7 @@ def _parameters(n: int, reduced: bool) -> list[Variable]:
             Variable("cable.c", "parameter", d.c, "N.s/m", "cable damping (c = cbar/eps)"),
             Variable("cable.tension_only", "parameter", False, "", "slack-able cables: no compression", "Boolean"),
             Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"),
-            Variable("integrator.order", "parameter", 4, "", "2: Stoermer-Verlet splitting, 4: its Yoshida composition", "Integer"),
+            Variable("integrator.order", "parameter", 0, "", "0: automatic, 2: Stoermer-Verlet splitting, 4: its Yoshida composition", "Integer"),
         ]
     else:
         p.append(Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"))

@@ -1,0 +1,85 @@
+"""Bad parameters and initial states end in a ParameterError that names them."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from components.errors import NumericalError, ParameterError
+from components.plant.block import ElasticPlant, ReducedPlant
+from components.plant.params import PlantParams
+
+
+def init_with(**values):
+    b = ElasticPlant()
+    for k, v in values.items():
+        b.set(k, v)
+    b.initialize(0.0)
+    return b
+
+
+@pytest.mark.parametrize("name, value", [
+    ("m_L", 0.0), ("m_L", -2.0), ("m_Q", 0.0), ("m_Q", -1.0), ("L", 0.0), ("cable.k", -1.0),
+    ("cable.c", -0.1), ("g", -9.81), ("m_L", math.nan), ("cable.k", math.inf), ("J_Q[2,2]", math.nan),
+])
+def test_bad_scalar_parameters_are_named(name, value):
+    with pytest.raises(ParameterError) as e:
+        init_with(**{name: value})
+    assert e.value.name.split("[")[0] == name.split("[")[0]
+    assert name.split("[")[0] in str(e.value)
+
+
+def test_non_positive_definite_inertia_is_refused():
+    with pytest.raises(ParameterError, match="J_L.*positive definite"):
+        init_with(**{"J_L[1,1]": -1.0})
+    with pytest.raises(ParameterError, match="J_Q.*symmetric"):
+        init_with(**{"J_Q[1,2]": 0.001})
+
+
+def test_attachment_points_with_rank_deficient_allocation_are_refused():
+    # all four points on one line through the centre of mass: no moment about that line
+    pts = {f"attach[{j}].r[{i}]": v for j, r in enumerate([(0, -1, 0), (0, -0.3, 0), (0, 0.3, 0), (0, 1, 0)], 1)
+           for i, v in enumerate(r, 1)}
+    with pytest.raises(ParameterError, match=r"rank 5 < 6"):
+        init_with(**pts)
+
+
+def test_non_orthonormal_initial_rotation_is_refused():
+    with pytest.raises(ParameterError, match=r"init\.load\.R"):
+        init_with(**{"init.load.R[1,2]": 1e-6})
+    with pytest.raises(ParameterError, match=r"init\.quad\[3\]\.R"):
+        init_with(**{"init.quad[3].R[1,1]": -1.0})     # det = -1: a reflection
+
+
+def test_non_unit_initial_cable_direction_is_refused():
+    with pytest.raises(ParameterError, match=r"init\.cable\[2\]\.q"):
+        init_with(**{"init.cable[2].q[3]": -0.9})
+
+
+def test_nan_in_initial_state_is_refused():
+    with pytest.raises(ParameterError, match=r"init\..*finite"):
+        init_with(**{"init.load.v[2]": math.nan})
+    with pytest.raises(ParameterError, match="init.cable.1..l"):
+        init_with(**{"init.cable[1].l": math.nan})
+
+
+def test_nan_input_stops_the_step_with_its_name():
+    b = init_with()
+    b.set("quad[2].f", math.nan)
+    with pytest.raises(NumericalError, match=r"quad\[j\]\.f.*t = 0"):
+        b.step(0.0, 1e-3)
+
+
+def test_reduced_plant_validates_too():
+    b = ReducedPlant()
+    b.set("m_Q", 0.0)
+    with pytest.raises(ParameterError, match="m_Q"):
+        b.initialize(0.0)
+
+
+def test_params_object_validates_itself():
+    with pytest.raises(ParameterError, match="at least 3 cables"):
+        PlantParams(r=np.array([[1.0, 0, 0], [0, 1.0, 0]]))
+    p = PlantParams.box()
+    assert np.allclose(np.diag(p.J_L), [0.67333333, 0.17333333, 0.83333333])
