@@ -2,7 +2,10 @@
 
 A block owns a flat table of values keyed by interface name. Parameters and inputs
 are written into it; `initialize` validates parameters and builds the model;
-`do_step` advances from t to t + h and refreshes the outputs in the table.
+`do_step` advances from t to t + h and refreshes the outputs in the table. A block with direct
+feedthrough (outputs depend on inputs at the same instant: the controllers) also implements
+`evaluate`, which `get` calls when an input changed since the outputs were last computed, so a
+Gauss-Seidel master sees y(t) = g(x(t), u(t)) without stepping.
 The FMU adapter and the orchestrator's in-process backend both drive blocks
 through exactly these calls, which is why their results are identical.
 """
@@ -27,6 +30,7 @@ class Block:
         self.values: dict[str, Any] = {v.name: v.start for v in self.interface.variables}
         self._causality = {v.name: v.causality for v in self.interface.variables}
         self.initialized = False
+        self._stale = False
 
     # -- values -----------------------------------------------------------------
     def set(self, name: str, value) -> None:
@@ -38,8 +42,13 @@ class Block:
         if causality == "parameter" and self.initialized:
             raise CallingSequenceError(f"parameter {name} cannot change after initialisation")
         self.values[name] = value
+        if causality == "input":
+            self._stale = True
 
     def get(self, name: str):
+        if self._stale and self.initialized and self.interface.feedthrough:
+            self._stale = False
+            self.evaluate()
         try:
             return self.values[name]
         except KeyError:
@@ -59,6 +68,7 @@ class Block:
     def initialize(self, start_time: float = 0.0) -> None:
         self.setup(start_time)
         self.initialized = True
+        self._stale = self.interface.feedthrough
 
     def step(self, t: float, h: float) -> None:
         if not self.initialized:
@@ -72,6 +82,9 @@ class Block:
 
     def do_step(self, t: float, h: float) -> None:
         raise NotImplementedError
+
+    def evaluate(self) -> None:
+        """Feedthrough blocks: recompute the outputs from the present inputs and state."""
 
     # -- state (roll-back) ----------------------------------------------------------
     def get_state(self) -> dict:

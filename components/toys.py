@@ -37,7 +37,7 @@ class Integrator(Block):
 
 
 class Gain(Block):
-    """y = k * u while enabled, else 0 (evaluated from the inputs present at setup and at each step)."""
+    """y = k * u while enabled, else 0, at the same instant (direct feedthrough)."""
 
     interface = Interface(
         model_name="ToyGain",
@@ -53,9 +53,12 @@ class Gain(Block):
 
     def setup(self, start_time):
         self.param_vector(["k"])
-        self.do_step(start_time, 0.0)
+        self.evaluate()
 
     def do_step(self, t, h):
+        self.evaluate()
+
+    def evaluate(self):
         v = self.values
         v["y"] = float(v["k"]) * float(v["u"]) if v["enabled"] else 0.0
 

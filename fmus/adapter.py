@@ -6,12 +6,16 @@ mutable state: every FMU built from the same source shares this module in a host
 
 How pythonfmu 0.7.0's C++ wrapper turns Python outcomes into FMI statuses (measured):
 - a method returns normally -> fmi2OK; `do_step` returning False -> fmi2Discard;
-- a method raises -> fmi2Fatal, logged with the exception's repr; the instance keeps working.
-There is no way to return fmi2Error from Python. So `do_step` logs and returns False (the master
-sees Discard and can roll back or stop), while errors in set/get/initialisation raise (Fatal).
+- a method raises -> fmi2Fatal, logged with the exception's repr. There is no way to fmi2Error.
+So `do_step` logs and returns False (the master sees Discard and can roll back or stop), while
+errors in set/get, initialisation and FMU-state calls raise (Fatal), through `_guarded`, which
+also works around the wrapper's reference-count bug (see `BlockSlave._fail`).
 """
 from __future__ import annotations
 
+import ctypes
+import functools
+import json
 import types
 import uuid
 from xml.etree.ElementTree import Element, SubElement
@@ -59,6 +63,17 @@ class _VariableTable(dict):
         raise KeyError(f"{self.model}: no variable has value reference {vr}")
 
 
+def _guarded(method):
+    """Make a C++-facing method fail through BlockSlave._fail."""
+    @functools.wraps(method)
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except Exception as e:
+            self._fail(method.__name__, e)
+    return call
+
+
 class BlockSlave(Fmi2Slave):
     """Generated subclasses define `make_block()`; the class name is the model identifier."""
 
@@ -79,27 +94,45 @@ class BlockSlave(Fmi2Slave):
             self.register_variable(self._scalar(v), nested=False)
 
     def _scalar(self, v):
-        if v.type == "Real":
-            variability = Fmi2Variability.fixed if v.causality == "parameter" else Fmi2Variability.continuous
+        if v.causality == "parameter":
+            variability = Fmi2Variability.fixed
         else:
-            variability = Fmi2Variability.fixed if v.causality == "parameter" else Fmi2Variability.discrete
+            variability = Fmi2Variability.continuous if v.type == "Real" else Fmi2Variability.discrete
         name = v.name
         return _SCALAR[v.type](
             name, causality=_CAUSALITY[v.causality], variability=variability, description=v.description,
-            getter=lambda: self.block.values[name],
+            getter=lambda: self.block.get(name),
             setter=lambda x: self.block.set(name, x))
 
-    # -- life cycle -----------------------------------------------------------------
+    # -- errors ----------------------------------------------------------------------------
+    def error(self, msg: str):
+        self.log(_printf_safe(msg), Fmi2Status.error)
+
+    def _fail(self, where: str, exc: Exception):
+        msg = f"{self.modelName}.{where} failed: {type(exc).__name__}: {exc}"
+        self.error(msg)  # the wrapper flushes the log queue before it reports the exception
+        # pythonfmu 0.7.0's handle_py_exception calls cleanPyObject(), which drops one reference
+        # each to the class, the instance and its log queue without forgetting the pointers: the
+        # instance would be freed while still in use (a segfault at a later call or at
+        # fmi2FreeInstance). Pay those references in advance; if a later pythonfmu stops
+        # dropping them, this leaks three references per error, nothing worse.
+        for obj in (type(self), self, self.log_queue):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+        raise RuntimeError(_printf_safe(msg)) from exc
+
+    # -- values: pythonfmu's own methods, guarded ----------------------------------------------
+    get_real, get_integer, get_boolean, get_string = map(
+        _guarded, (Fmi2Slave.get_real, Fmi2Slave.get_integer, Fmi2Slave.get_boolean, Fmi2Slave.get_string))
+    set_real, set_integer, set_boolean, set_string = map(
+        _guarded, (Fmi2Slave.set_real, Fmi2Slave.set_integer, Fmi2Slave.set_boolean, Fmi2Slave.set_string))
+
+    # -- life cycle ----------------------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)
 
+    @_guarded
     def exit_initialization_mode(self):
-        try:
-            self.block.initialize(self.start_time)
-        except Exception as e:
-            msg = f"{self.modelName} initialisation failed: {type(e).__name__}: {e}"
-            self.error(msg)
-            raise RuntimeError(_printf_safe(msg)) from e  # the wrapper logs its repr
+        self.block.initialize(self.start_time)
 
     def do_step(self, current_time, step_size):
         if self.failed:
@@ -109,22 +142,31 @@ class BlockSlave(Fmi2Slave):
             self.block.step(current_time, step_size)
             return True
         except Exception as e:
-            self.failed = True
+            self.failed = self.block.initialized  # else nothing ran (a calling-sequence error)
             self.error(f"{self.modelName}.do_step(t={current_time!r}, h={step_size!r}) failed: "
                        f"{type(e).__name__}: {e}")
             return False
 
-    def error(self, msg: str):
-        self.log(_printf_safe(msg), Fmi2Status.error)
-
-    # -- FMU state: plain JSON-able structures, also in memory, so serialising is json.dumps ----
+    # -- FMU state: JSON-able structures, also in memory, so serialising is json.dumps ----------
+    @_guarded
     def _get_fmu_state(self):
         return {"block": encode(self.block.get_state()), "start_time": self.start_time, "failed": self.failed}
 
+    @_guarded
     def _set_fmu_state(self, state):
+        if "unreadable" in state:
+            raise ValueError(f"serialized FMU state is not valid: {state['unreadable']}")
         self.block.set_state(decode(state["block"]))
         self.start_time = state["start_time"]
         self.failed = state["failed"]
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        # called on the class, so it cannot report; _set_fmu_state does
+        try:
+            return json.loads(data.decode("utf-8"))
+        except ValueError as e:
+            return {"unreadable": str(e)}
 
     # -- modelDescription.xml ----------------------------------------------------------
     def to_xml(self, model_options=None) -> Element:

@@ -77,9 +77,8 @@ class Instance:
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
 
-    def real_outputs(self) -> list[float]:
-        reals = [self.vars[n].valueReference for n in self.outputs if self.vars[n].type == "Real"]
-        return list(self.fmu.getReal(reals))
+    def reals(self, names) -> list[float]:
+        return list(self.fmu.getReal([self.vars[n].valueReference for n in names]))
 
     def close(self):
         self.fmu.freeInstance()
@@ -94,7 +93,7 @@ def open_fmu(tmp_path):
 
     def _open(path: Path, name: str = "a") -> Instance:
         if path not in dirs:
-            dirs[path] = extract(str(path), unzipdir=str(tmp_path / path.stem))
+            dirs[path] = extract(str(path), unzipdir=str(tmp_path / f"fmu{len(dirs)}_{path.stem}"))
         opened.append(Instance(path, Path(dirs[path]), name))
         return opened[-1]
 

@@ -1,0 +1,89 @@
+"""Plant.fmu and PlantReduced.fmu against the blocks stepped directly: same numbers, same roll-back."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from conftest import PLANTS
+from fmus import registry
+
+H, STEPS = 1e-3, 200
+
+
+def inputs_at(iface, k: int) -> dict[str, float]:
+    """Hover thrust (m_Q + m_L/n) g per quadrotor plus small sinusoids, and small moments."""
+    f = [v.name for v in iface.of("input") if v.name.endswith(".f")]
+    hover = (iface["m_Q"].start + iface["m_L"].start / len(f)) * iface["g"].start
+    t = k * H
+    u = {name: hover * (1 + 0.05 * math.sin(2 * math.pi * 5 * t + j)) for j, name in enumerate(f)}
+    for j in range(1, len(f) + 1):
+        for i in range(1, 4):
+            u[f"quad[{j}].M[{i}]"] = 1e-3 * math.sin(2 * math.pi * 2 * t + i + j)
+    return u
+
+
+def run_block(block, k0: int, n: int) -> list[list[float]]:
+    outs = [v.name for v in block.interface.of("output")]
+    rows = []
+    for k in range(k0, k0 + n):
+        for name, x in inputs_at(block.interface, k).items():
+            block.set(name, x)
+        block.step(k * H, H)
+        rows.append([block.get(o) for o in outs])
+    return rows
+
+
+def run_fmu(inst, iface, k0: int, n: int) -> list[list[float]]:
+    outs = [v.name for v in iface.of("output")]
+    rows = []
+    for k in range(k0, k0 + n):
+        inst.set_values(inputs_at(iface, k))
+        inst.fmu.doStep(k * H, H)
+        rows.append(inst.reals(outs))
+    return rows
+
+
+def start(inst, block):
+    """Both initialised with the inputs of step 0 (the plant publishes accelerations at start)."""
+    u = inputs_at(block.interface, 0)
+    for name, x in u.items():
+        block.set(name, x)
+    block.initialize(0.0)
+    inst.set_values(u)
+    inst.init()
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_fmpy_validate_finds_no_problem(plant_fmus, name):
+    assert validate_fmu(str(plant_fmus[name])) == []
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_fmu_reproduces_the_block(plant_fmus, open_fmu, name):
+    block = registry.make_block(name)  # ImportError here while components/plant/block.py is missing
+    inst = open_fmu(plant_fmus[name])
+    start(inst, block)
+    outs = [v.name for v in block.interface.of("output")]
+    assert inst.reals(outs) == [block.get(o) for o in outs]
+    got, ref = np.array(run_fmu(inst, block.interface, 0, STEPS)), np.array(run_block(block, 0, STEPS))
+    assert np.all(np.isfinite(ref)) and np.ptp(ref[:, outs.index("load.x[3]")]) > 0  # it did move
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_serialized_state_roll_back_is_exact(plant_fmus, open_fmu, name):
+    block = registry.make_block(name)
+    inst = open_fmu(plant_fmus[name])
+    start(inst, block)
+    run_fmu(inst, block.interface, 0, 20)
+    state = inst.fmu.getFMUstate()
+    blob = inst.fmu.serializeFMUstate(state)
+    inst.fmu.freeFMUstate(state)
+    first = run_fmu(inst, block.interface, 20, 20)
+    restored = inst.fmu.deSerializeFMUstate(blob)
+    inst.fmu.setFMUstate(restored)
+    inst.fmu.freeFMUstate(restored)
+    assert run_fmu(inst, block.interface, 20, 20) == first
