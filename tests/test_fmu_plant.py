@@ -87,3 +87,31 @@ def test_serialized_state_roll_back_is_exact(plant_fmus, open_fmu, name):
     inst.fmu.setFMUstate(restored)
     inst.fmu.freeFMUstate(restored)
     assert run_fmu(inst, block.interface, 20, 20) == first
+
+
+def test_two_plant_instances_in_one_process_stay_independent(plant_fmus, open_fmu):
+    """Different masses, interleaved steps: each matches its own block run."""
+    heavy, light = open_fmu(plant_fmus["Plant"], "heavy"), open_fmu(plant_fmus["Plant"], "light")
+    blocks = {}
+    for inst, m_L in ((heavy, 3.0), (light, 1.0)):
+        b = registry.make_block("Plant")
+        b.set("m_L", m_L)
+        inst.set(m_L=m_L)
+        start(inst, b)
+        blocks[inst] = b
+    outs = [v.name for v in blocks[heavy].interface.of("output")]
+    for k in range(50):
+        for inst in (heavy, light):
+            got = run_fmu(inst, blocks[inst].interface, k, 1)
+            assert got == run_block(blocks[inst], k, 1)
+    assert heavy.reals(outs) != light.reals(outs)
+
+
+def test_variable_docs_are_generated_from_the_interfaces():
+    from pathlib import Path
+
+    from fmus.docs import document
+    from fmus.registry import FMUS
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "variables.md"
+    assert doc.read_text() == document(FMUS), "docs/variables.md is stale: run python -m fmus.docs --out docs/variables.md"
