@@ -1,0 +1,146 @@
+"""External disturbance on the load (the Disturbance block): dist.F (inertial) and dist.M (load frame).
+
+The paper's Section VI adds Delta x_L to the translational equation m_eff (dv_L + g e3) = ... and
+Delta R_L to the load's rotational equation J_eff dOmega_L + ... = ..., which is a force on the load
+in the inertial frame and a moment on the load in its body frame: exactly the plant's dist.F and
+dist.M (components/plant: F_d enters the load's momentum, M_d its body angular momentum).
+
+Profiles (parameter `profile`):
+- "none":     zero;
+- "paper":    Section VII, F = [0.5 sin(0.43t), 0.5 cos(0.21t), 0.2 sin(0.75t) - exp(-t)] N,
+              M = [0.2 + 0.45 sin(3t), 0.3 - 0.65 cos(1.4t), 0.05 sin(2.1t)] N m (SI units assumed);
+- "constant": const.F, const.M;
+- "table":    a CSV file (`table.file`) with a header naming the columns time, F1, F2, F3, M1, M2,
+              M3 in any order, one row per time, times strictly increasing; values are interpolated
+              linearly in time and held at the first / last row outside the table. Blank lines and
+              lines starting with '#' are skipped.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..block import Block
+from ..errors import ParameterError
+from ..interface import Interface, Variable, variables, vec
+from ..plant.interface import plant_interface
+
+PROFILES = ("none", "paper", "constant", "table")
+COLUMNS = ("time", "F1", "F2", "F3", "M1", "M2", "M3")
+FILE = "table.file"
+
+
+def paper_disturbance(t: float) -> tuple[np.ndarray, np.ndarray]:
+    F = np.array([0.5 * math.sin(0.43 * t), 0.5 * math.cos(0.21 * t), 0.2 * math.sin(0.75 * t) - math.exp(-t)])
+    M = np.array([0.2 + 0.45 * math.sin(3.0 * t), 0.3 - 0.65 * math.cos(1.4 * t), 0.05 * math.sin(2.1 * t)])
+    return F, M
+
+
+def read_table(path: str) -> np.ndarray:
+    """Rows of (time, F1, F2, F3, M1, M2, M3), validated; errors name the file, line and column."""
+    def bad(msg):
+        return ParameterError(FILE, f"{path}: {msg}")
+
+    try:
+        with open(path, newline="") as fh:
+            lines = [(i, row) for i, row in enumerate(csv.reader(fh), 1)
+                     if row and any(x.strip() for x in row) and not row[0].lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise bad(f"cannot be read as a CSV table ({e})") from None
+    if not lines:
+        raise bad(f"is empty; it needs a header naming {', '.join(COLUMNS)}")
+    header = [x.strip() for x in lines[0][1]]
+    for name in header:
+        if name not in COLUMNS:
+            raise bad(f"unknown column {name!r} in the header; allowed: {', '.join(COLUMNS)}")
+        if header.count(name) > 1:
+            raise bad(f"column {name!r} appears twice in the header")
+    for name in COLUMNS:
+        if name not in header:
+            raise bad(f"column {name!r} is missing; the header must name {', '.join(COLUMNS)} (any order)")
+    order = [header.index(name) for name in COLUMNS]
+    rows = []
+    for line, row in lines[1:]:
+        if len(row) != len(header):
+            raise bad(f"line {line} has {len(row)} fields, the header has {len(header)}")
+        vals = []
+        for name, k in zip(COLUMNS, order):
+            try:
+                x = float(row[k])
+            except ValueError:
+                raise bad(f"line {line}, column {name!r}: {row[k].strip()!r} is not a number") from None
+            if not math.isfinite(x):
+                raise bad(f"line {line}, column {name!r}: {x} is not allowed; values must be finite numbers")
+            vals.append(x)
+        if rows and not vals[0] > rows[-1][1][0]:
+            raise bad(f"line {line}: time {vals[0]} does not follow {rows[-1][1][0]} on line {rows[-1][0]}; "
+                      "times must increase strictly")
+        rows.append((line, vals))
+    if not rows:
+        raise bad("has a header but no data rows")
+    return np.array([r for _, r in rows])
+
+
+class Profile:
+    def __init__(self, kind: str, F: np.ndarray, M: np.ndarray, path: str = ""):
+        if kind not in PROFILES:
+            raise ParameterError("profile", f"unknown profile {kind!r}; allowed: {', '.join(PROFILES)}")
+        self.kind, self.F, self.M = kind, F, M
+        self.table = read_table(path) if kind == "table" else None
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.kind == "paper":
+            return paper_disturbance(t)
+        if self.kind == "constant":
+            return self.F, self.M
+        if self.kind == "table":
+            tab = self.table
+            x = np.array([np.interp(t, tab[:, 0], tab[:, k]) for k in range(1, 7)])
+            return x[:3], x[3:]
+        return np.zeros(3), np.zeros(3)
+
+
+def _interface() -> Interface:
+    plant = plant_interface()
+    p = [Variable("profile", "parameter", "none", "", f"one of {', '.join(PROFILES)}", "String")]
+    p += variables(vec("const.F"), "parameter", [0.0] * 3, "N", "constant force (profile 'constant', inertial frame)")
+    p += variables(vec("const.M"), "parameter", [0.0] * 3, "N.m", "constant moment (profile 'constant', load frame)")
+    p.append(Variable(FILE, "parameter", "", "", "CSV file with columns time,F1,F2,F3,M1,M2,M3 (profile 'table')",
+                      "String"))
+    out = [replace(plant[x], causality="output") for x in vec("dist.F") + vec("dist.M")]
+    return Interface(model_name="Disturbance", description="Disturbance force and moment on the load.",
+                     variables=tuple(p + out), feedthrough=False, default_step=1e-3, default_stop=40.0)
+
+
+class Disturbance(Block):
+    """No inputs: publishes at start_time, then at t + h after each step."""
+
+    interface = _interface()
+
+    def profile(self) -> Profile:
+        v = self.values
+        for name in ("profile", FILE):
+            if not isinstance(v[name], str):
+                raise ParameterError(name, f"must be a string, got {v[name]!r}")
+        return Profile(v["profile"], np.array(self.param_vector(vec("const.F"))),
+                       np.array(self.param_vector(vec("const.M"))), v[FILE])
+
+    def setup(self, start_time: float) -> None:
+        self._profile = self.profile()
+        self.publish(start_time)
+
+    def do_step(self, t: float, h: float) -> None:
+        self.publish(t + h)
+
+    def publish(self, t: float) -> None:
+        F, M = self._profile(t)
+        self.values.update(zip(vec("dist.F"), F.tolist()))
+        self.values.update(zip(vec("dist.M"), M.tolist()))
+
+    def restore_hidden_state(self, hidden) -> None:
+        # the table is re-read from its file: a state holds values, not the parsed table
+        if self.initialized and not hasattr(self, "_profile"):
+            self._profile = self.profile()

@@ -1,0 +1,129 @@
+"""The LoadController block: plant and reference signals in, thrust vectors u_j out.
+
+Direct feedthrough and no memory: setup and every do_step(t, h) evaluate the law on the inputs
+present at that call, so the outputs belong to time t (the master holds them over [t, t + h]).
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..block import Block
+from ..errors import NumericalError, ParameterError
+from ..interface import Interface, Variable, mat, variables, vec
+from ..plant.interface import plant_interface
+from ..plant.params import PlantParams
+from .load import ACCEL_SOURCES, GAIN_NAMES, LoadGains, LoadLaw, LoadState
+from .reference import POS_NAMES, RATE_NAMES, reference_outputs
+from .taylor import Taylor, rotation_series
+
+GAIN_DOC = {
+    "k_x": ("1/s2", "load position gain (paper: 600)"),
+    "k_v": ("1/s", "load velocity gain (paper: 600)"),
+    "k_R": ("N.m", "load attitude gain"),
+    "k_Omega": ("N.m.s", "load angular velocity gain"),
+    "k_q": ("1/s2", "cable direction gain"),
+    "k_omega": ("1/s", "cable angular velocity gain"),
+}
+# (name, shape, unit, description) of the outputs; shape "n" is per cable
+OUTPUTS = (
+    ("u", "n", "N", "thrust vector of quadrotor j (inertial frame)"),
+    ("q_d", "n", "1", "desired direction of cable j"),
+    ("w_d", "n", "rad/s", "desired angular velocity of cable j"),
+    ("dw_d", "n", "rad/s2", "time derivative of the desired angular velocity of cable j"),
+    ("mu_d", "n", "N", "allocated cable force mu~_j on the load (minimum norm)"),
+    ("mu", "n", "N", "part of mu~_j along the cable, q_j q_j^T mu~_j"),
+    ("e_q", "n", "1", "cable direction error q_d x q"),
+    ("e_omega", "n", "rad/s", "cable angular velocity error"),
+    ("e_x", 3, "m", "load position error"),
+    ("e_v", 3, "m/s", "load velocity error"),
+    ("e_R", 3, "1", "load attitude error"),
+    ("e_Omega", 3, "rad/s", "load angular velocity error"),
+    ("F", 3, "N", "desired total cable force on the load F~ (inertial)"),
+    ("M", 3, "N.m", "desired total cable moment on the load M~ (load frame)"),
+    ("a", 3, "m/s2", "load acceleration used in a_j"),
+    ("dOmega", 3, "rad/s2", "load angular acceleration used in a_j"),
+)
+
+
+def _names(name: str, shape, n: int) -> list[str]:
+    return mat(f"ctrl.{name}", n, 3) if shape == "n" else vec(f"ctrl.{name}")
+
+
+def load_interface(n: int = 4) -> Interface:
+    plant = plant_interface(n, reduced=True)
+    attach = [x for j in range(1, n + 1) for x in vec(f"attach[{j}].r")]
+    params = [plant[x] for x in ["m_L", *mat("J_L"), "m_Q", "L", "g", *attach]]
+    d = LoadGains()
+    params += [Variable(g, "parameter", getattr(d, g), *GAIN_DOC[g]) for g in GAIN_NAMES]
+    params.append(Variable("accel_source", "parameter", "model", "",
+                           "load acceleration in a_j: 'model' (closed-loop, exact on the reduced model) or "
+                           "'measured' (the plant's load.a, load.dOmega)", "String"))
+    state = vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a") + vec("load.dOmega")
+    for j in range(1, n + 1):
+        state += vec(f"cable[{j}].q") + vec(f"cable[{j}].omega")
+    inputs = [replace(plant[x], causality="input") for x in state] + reference_outputs("input")
+    outputs = []
+    for name, shape, unit, what in OUTPUTS:
+        outputs += variables(_names(name, shape, n), "output", [0.0] * (3 * n if shape == "n" else 3), unit, what)
+    return Interface(model_name="LoadController",
+                     description=f"Geometric load position/attitude controller of Section V for {n} quadrotors.",
+                     variables=tuple(params + inputs + outputs), feedthrough=True, default_step=1e-3)
+
+
+class LoadController(Block):
+    def __init__(self, n: int = 4):
+        self.n = n
+        self.interface = load_interface(n)
+        super().__init__()
+        js = range(1, n + 1)
+        self._q = [vec(f"cable[{j}].q") for j in js]
+        self._w = [vec(f"cable[{j}].omega") for j in js]
+        self._out = [(name, _names(name, shape, n)) for name, shape, _, _ in OUTPUTS]
+
+    def law(self) -> LoadLaw:
+        v = self.values
+        m_L, m_Q, L, g = self.param_vector(["m_L", "m_Q", "L", "g"])
+        J_L = np.array(self.param_vector(mat("J_L"))).reshape(3, 3)
+        r = np.array([self.param_vector(vec(f"attach[{j}].r")) for j in range(1, self.n + 1)])
+        p = PlantParams(m_L=m_L, J_L=J_L, m_Q=m_Q, L=L, g=g, r=r)
+        gains = LoadGains(*(float(v[k]) for k in GAIN_NAMES))
+        if not isinstance(v["accel_source"], str):
+            raise ParameterError("accel_source", f"must be a string, got {v['accel_source']!r}")
+        return LoadLaw(p, gains, v["accel_source"])
+
+    def setup(self, start_time: float) -> None:
+        self._law = self.law()
+        self.evaluate(start_time)
+
+    def do_step(self, t: float, h: float) -> None:
+        self.evaluate(t)
+
+    def _vec(self, names) -> np.ndarray:
+        return np.array([self.values[k] for k in names], dtype=float)
+
+    def inputs(self) -> tuple[LoadState, dict]:
+        s = LoadState(self._vec(vec("load.x")), self._vec(vec("load.v")), self._vec(mat("load.R")).reshape(3, 3),
+                      self._vec(vec("load.Omega")), np.array([self._vec(x) for x in self._q]),
+                      np.array([self._vec(x) for x in self._w]), self._vec(vec("load.a")), self._vec(vec("load.dOmega")))
+        X = Taylor.from_derivs([self._vec(vec(f"ref.{k}")) for k in POS_NAMES])
+        Om = Taylor.from_derivs([self._vec(vec(f"ref.{k}")) for k in RATE_NAMES])
+        V = X.d()
+        ref = dict(x=X.truncate(2), v=V.truncate(2), a=V.d().truncate(2), Omega=Om.truncate(2),
+                   dOmega=Om.d().truncate(2), R=rotation_series(self._vec(mat("ref.R")).reshape(3, 3), Om, 2))
+        return s, ref
+
+    def evaluate(self, t: float) -> None:
+        s, ref = self.inputs()
+        out = self._law(s, ref)
+        for name, names in self._out:
+            x = np.ravel(out[name])
+            if not np.all(np.isfinite(x)):
+                raise NumericalError(f"LoadController: ctrl.{name} is not finite at t = {t:.6g} s; check the inputs "
+                                     "(cable directions must be unit vectors, load.R a rotation)")
+            self.values.update(zip(names, x.tolist()))
+
+    def restore_hidden_state(self, hidden) -> None:
+        if self.initialized and not hasattr(self, "_law"):
+            self._law = self.law()

@@ -1,0 +1,207 @@
+"""The master algorithm: initialisation in dependency order, then fixed base steps in integer time.
+
+Every instance steps with its own communication step, n_i base steps, starting at the base steps
+m with m % n_i == 0, as t = m * base (in ticks, see timebase.py). Its outputs are read right after
+its step and labelled with the step's end.
+
+When a target instance T (step n_T) steps at m, an input fed by source S (step n_S) gets:
+  gauss-seidel  S's latest outputs at that moment: instances due at m step one after the other in
+                the dependency order (sources before the feedthrough instances they feed), so an
+                S earlier in the order has already stepped at m, and a slower S shows the output
+                of its step that ends after m (labelled in the future).
+  jacobi        libcosim's fixed-step rule: all instances due at m step on the values of before m;
+                a connection transfers only at base steps m with m % lcm(n_S, n_T) == 0, taking S's
+                output at m. For n_S | n_T or n_T | n_S that is S's latest output labelled <= m.
+  extrapolation "linear": inputs of real type from a slower S are the straight line through the
+                last two outputs T has received from S, evaluated at m; "hold": the last value.
+Recorded values at t: each instance's outputs at its latest communication point <= t, and the
+inputs it was last given (held over its step, as FMI holds them).
+"""
+from __future__ import annotations
+
+import math
+import time as clock
+
+from .errors import SimulationError
+from .structure import SystemStructure
+from .timebase import to_seconds
+
+
+class _Run:
+    """One instance during execution: what is read, what is written, and the latest values."""
+
+    def __init__(self, inst, slave, n: int, outputs: list[str], inputs: list[str]):
+        self.name, self.slave, self.n = inst.name, slave, n
+        self.out_names, self.in_names = outputs, inputs
+        self.read, _ = slave.accessor(outputs)
+        _, self.write = slave.accessor(inputs)
+        start = {v.name: v.start for v in inst.model.variables}
+        self.base = [inst.values.get(x, start[x]) for x in inputs]  # before manipulators
+        self.inputs = list(self.base)
+        self.outputs, self.outputs_at = [None] * len(outputs), None
+        self.before, self.before_at = self.outputs, None
+        self.feeds: list[_Feed] = []
+        self.adjust = []
+        self.steps, self.wall = 0, 0.0
+
+    def publish(self, m: int) -> None:
+        self.before, self.before_at = self.outputs, self.outputs_at
+        self.outputs, self.outputs_at = self.read(), m
+
+
+class _Feed:
+    """The connections from one source instance into one target: slot pairs and what was received."""
+
+    def __init__(self, source: _Run, pairs, period: int, extrapolate: list[bool]):
+        self.source, self.pairs, self.period = source, pairs, period
+        self.extrapolate = extrapolate if any(extrapolate) else None
+        self.cur, self.cur_at, self.prev, self.prev_at = None, None, None, None
+
+    def take(self) -> None:
+        src = self.source
+        if src.outputs_at != self.cur_at or self.cur is None:
+            self.prev, self.prev_at = self.cur, self.cur_at
+            self.cur, self.cur_at = [src.outputs[o] for o, _ in self.pairs], src.outputs_at
+
+    def fill(self, base: list, m: int) -> None:
+        if self.extrapolate is None or self.prev is None:
+            for (_, i), x in zip(self.pairs, self.cur):
+                base[i] = x
+            return
+        ratio = (m - self.cur_at) / (self.cur_at - self.prev_at)
+        for (_, i), x, x0, lin in zip(self.pairs, self.cur, self.prev, self.extrapolate):
+            base[i] = x + (x - x0) * ratio if lin else x
+
+
+class Master:
+    def __init__(self, structure: SystemStructure, slaves: dict, observers=(), manipulators=()):
+        sc = structure.scenario
+        self.structure, self.observers = structure, list(observers)
+        self.base, self.start = sc.base_step, sc.start
+        self.total = (sc.stop - sc.start) // sc.base_step  # base steps in the run
+        self.record_every = sc.record_interval // sc.base_step
+        self.gauss_seidel = sc.coupling == "gauss-seidel"
+        self.m = 0  # base steps done
+        self.runs = self._runs(structure, slaves, manipulators)
+        self.order = [self.runs[n] for n in structure.order]
+        self._columns(structure)
+
+    # -- set-up: names to slots ----------------------------------------------------------------
+    def _runs(self, st: SystemStructure, slaves, manipulators) -> dict[str, _Run]:
+        record = {}
+        for inst, var in st.record:
+            record.setdefault(inst, []).append(var)
+        runs = {}
+        for inst in st.instances:
+            model = inst.model
+            used = {c.output for c in st.connections if c.source == inst.name}
+            fed = {c.input for c in st.connections if c.target == inst.name}
+            fed |= {x for m in manipulators for x in m.inputs(inst.name)}
+            mine = record.get(inst.name, [])
+            outputs = [v for v in model.names("output") if v in used or v in mine]
+            inputs = [v for v in model.names("input") if v in fed or v in mine]
+            run = _Run(inst, slaves[inst.name], inst.step // self.base, outputs, inputs)
+            run.adjust = [a for a in (m.for_instance(inst.name, inputs) for m in manipulators) if a]
+            runs[inst.name] = run
+        extrapolate = st.scenario.extrapolation == "linear"
+        for target in runs.values():
+            by_source: dict[str, list] = {}
+            for c in st.connections:
+                if c.target == target.name:
+                    by_source.setdefault(c.source, []).append(c)
+            for name, conns in by_source.items():
+                src = runs[name]
+                pairs = [(src.out_names.index(c.output), target.in_names.index(c.input)) for c in conns]
+                slower = extrapolate and src.n > target.n
+                lin = [slower and st.instance(name).model[c.output].type == "Real" for c in conns]
+                target.feeds.append(_Feed(src, pairs, math.lcm(src.n, target.n), lin))
+        return runs
+
+    def _columns(self, st: SystemStructure) -> None:
+        self.columns, self.types, self._cells = [], [], []
+        for inst, var in st.record:
+            run = self.runs[inst]
+            kind = st.instance(inst).model[var].causality
+            self.types.append(st.instance(inst).model[var].type)
+            slot = (run.out_names if kind == "output" else run.in_names).index(var)
+            self.columns.append(f"{inst}.{var}")
+            self._cells.append((run, kind == "output", slot))
+
+    # -- execution ------------------------------------------------------------------------------
+    def seconds(self, m: int) -> float:
+        return to_seconds(self.start + m * self.base)
+
+    def _inputs(self, run: _Run, m: int, initial: bool = False) -> list:
+        base = run.base
+        for feed in run.feeds:
+            if initial:  # from sources already initialised; the others leave the start value
+                if feed.source.outputs_at is not None:
+                    for o, i in feed.pairs:
+                        base[i] = feed.source.outputs[o]
+                continue
+            if self.gauss_seidel or m % feed.period == 0:
+                feed.take()
+            feed.fill(base, m)
+        values = list(base)
+        for adjust in run.adjust:
+            adjust(self.start + m * self.base, values)
+        return values
+
+    def _call(self, m: int, fn, *args) -> None:
+        try:
+            fn(*args)
+        except SimulationError as e:
+            raise e.at(self.seconds(m)) from None
+
+    def initialize(self) -> None:
+        """Start values, then each instance's initialisation after the sources it depends on."""
+        t0 = self.seconds(0)
+        for inst in self.structure.instances:
+            run = self.runs[inst.name]
+            names = list(inst.values)
+            self._call(0, run.slave.accessor(names)[1], [inst.values[n] for n in names])
+            self._call(0, run.slave.setup, t0)
+            self._call(0, run.slave.enter_initialization)
+        for run in self.order:
+            run.inputs = self._inputs(run, 0, initial=True)
+            self._call(0, run.write, run.inputs)
+            self._call(0, run.slave.exit_initialization)
+            self._call(0, run.publish, 0)
+        for obs in self.observers:
+            obs.start(self.columns, self.types, t0, self.seconds(self.total))
+        self._record(0)
+
+    def _advance(self, run: _Run, m: int, values: list) -> None:
+        run.inputs = values
+        self._call(m, run.write, values)
+        began = clock.perf_counter()
+        self._call(m, run.slave.step, self.seconds(m), to_seconds(run.n * self.base))
+        run.wall += clock.perf_counter() - began
+        run.steps += 1
+        self._call(m, run.publish, m + run.n)
+
+    def step(self) -> None:
+        """One base step: every instance due at m steps, then a record if one is due."""
+        m = self.m
+        due = [r for r in self.order if m % r.n == 0]
+        if self.gauss_seidel:
+            for run in due:
+                self._advance(run, m, self._inputs(run, m))
+        else:
+            staged = [(run, self._inputs(run, m)) for run in due]
+            for run, values in staged:
+                self._advance(run, m, values)
+        self.m = m + 1
+        if self.m % self.record_every == 0 or self.m == self.total:
+            self._record(self.m)
+
+    def run(self) -> None:
+        while self.m < self.total:
+            self.step()
+
+    def _record(self, m: int) -> None:
+        row = [run.inputs[slot] if not out else
+               (run.outputs if run.outputs_at <= m else run.before)[slot] for run, out, slot in self._cells]
+        t = self.seconds(m)
+        for obs in self.observers:
+            obs.sample(t, row)

@@ -1,0 +1,25 @@
+"""Backends: where instances live. Both offer the same small interface to the master.
+
+A backend gives the ModelInfo of a model and creates instances of it (`Slave`s). A slave offers
+    accessor(names) -> (read() -> list, write(list))   values of those variables, in that order
+    setup(start_time), enter_initialization(), exit_initialization(), step(t, h)
+    close()                                             terminate if still possible, then free
+Failed calls raise SimulationError naming the instance and the call; close() never raises.
+
+`fmu`: FMUs through FMPy's FMU2Slave.  `direct`: the same blocks in this process, no FMI. Values
+cross both as the Python floats, ints, bools and strs that FMI would deliver, so results agree
+bit for bit.
+"""
+from __future__ import annotations
+
+BACKENDS = ("fmu", "direct")
+
+
+def make_backend(name: str, scenario):
+    if name == "fmu":
+        from .fmi import FmuBackend
+        return FmuBackend(scenario)
+    if name == "direct":
+        from .direct import DirectBackend
+        return DirectBackend(scenario)
+    raise ValueError(f"unknown backend '{name}'; choose one of {', '.join(BACKENDS)}")

@@ -1,0 +1,152 @@
+"""The `fmu` backend: FMI 2.0 co-simulation FMUs through FMPy's FMU2Slave.
+
+Each FMU file is extracted once into a private temporary folder, however many instances it has.
+Every call's status is checked (fmpy raises above fmi2Warning); the FMU's own log messages sent
+during a failed call become the error's detail.
+"""
+from __future__ import annotations
+
+import shutil
+import tempfile
+from collections import deque
+from ctypes import byref
+from pathlib import Path
+
+from ..errors import ScenarioError, SimulationError
+from ..models import CAST, ModelInfo, from_model_description
+
+STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+ERROR = 3
+READ_CAST = {**CAST, "String": lambda b: b.decode("utf-8") if isinstance(b, bytes) else str(b)}
+
+
+class FmuBackend:
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self._models: dict[str, tuple[ModelInfo, object, Path]] = {}
+        self._unzipped: dict[str, str] = {}
+        self._tmp: str | None = None
+
+    def _file(self, name: str, key: str) -> Path:
+        sc = self.scenario
+        path = sc.fmu_files.get(name, sc.fmu_dir / f"{name}.fmu")
+        if not path.is_file():
+            raise ScenarioError(sc.where(), key, f"no FMU for model '{name}': {path} does not exist. Build it "
+                                f"(python -m fmus.build --out DIR), then point fmu_dir, --fmus or [fmus].{name} at it")
+        return path
+
+    def model(self, name: str, key: str) -> ModelInfo:
+        if name not in self._models:
+            path = self._file(name, key)
+            try:
+                info, md = from_model_description(path)
+            except Exception as e:
+                raise ScenarioError(self.scenario.where(), key, f"{path} is not a usable FMU: {e}") from None
+            if info.name != name:
+                raise ScenarioError(self.scenario.where(), key, f"{path} holds model '{info.name}', not '{name}'")
+            self._models[name] = (info, md, path)
+        return self._models[name][0]
+
+    def instantiate(self, model: ModelInfo, name: str) -> "FmuSlave":
+        from fmpy import extract
+        info, md, path = self._models[model.name]
+        if model.name not in self._unzipped:
+            self._tmp = self._tmp or tempfile.mkdtemp(prefix="quadload_fmus_")
+            self._unzipped[model.name] = extract(str(path), unzipdir=str(Path(self._tmp) / model.name))
+        return FmuSlave(info, md, self._unzipped[model.name], name)
+
+    def close(self) -> None:
+        if self._tmp:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+class FmuSlave:
+    def __init__(self, model: ModelInfo, md, unzipdir: str, name: str):
+        from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.logging import addLoggerProxy
+
+        self.model, self.name = model, name
+        self.messages: deque[tuple[int, int, str]] = deque(maxlen=100)  # (serial, status, text)
+        self._serial = 0
+        self._state = "new"  # -> loaded -> instantiated -> initialized; "broken" after error/fatal
+        self._fmu = self._call("loading the FMU library", FMU2Slave, guid=md.guid, unzipDirectory=unzipdir,
+                               modelIdentifier=model.name, instanceName=name)
+        self._state = "loaded"
+        # the FMU calls these for as long as it lives: keep them referenced
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logged)
+        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(self._callbacks))  # formats printf-style messages before they reach us
+        self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._state = "instantiated"
+
+    def _logged(self, env, instance, status, category, message):
+        self._serial += 1
+        self.messages.append((self._serial, status, message.decode("utf-8", "replace")))
+
+    def _call(self, what: str, fn, *args, **kwargs):
+        from fmpy.fmi1 import FMICallException
+        mark = self._serial
+        try:
+            return fn(*args, **kwargs)
+        except FMICallException as e:
+            if e.status >= ERROR:
+                self._state = "broken"
+            label = STATUS[e.status] if 0 <= e.status < len(STATUS) else f"illegal status {e.status}"
+            said = "; ".join(text for serial, _, text in self.messages if serial > mark)
+            raise SimulationError(self.name, f"{what} returned {label}", said) from None
+        except Exception as e:
+            raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}") from None
+
+    def accessor(self, names: list[str]):
+        groups: dict[str, tuple[list[int], list[int]]] = {}
+        for pos, n in enumerate(names):
+            v = self.model[n]
+            positions, refs = groups.setdefault(v.type, ([], []))
+            positions.append(pos)
+            refs.append(v.vr)
+        fmu, size = self._fmu, len(names)
+        getters = [(f"fmi2Get{t}", getattr(fmu, f"get{t}"), refs, pos, READ_CAST[t]) for t, (pos, refs) in groups.items()]
+        setters = [(f"fmi2Set{t}", getattr(fmu, f"set{t}"), refs, pos) for t, (pos, refs) in groups.items()]
+
+        def read() -> list:
+            out = [None] * size
+            for what, get, refs, pos, cast in getters:
+                for p, x in zip(pos, self._call(what, get, refs)):
+                    out[p] = cast(x)
+            return out
+
+        def write(xs) -> None:
+            for what, set_, refs, pos in setters:
+                self._call(what, set_, refs, [xs[p] for p in pos])
+
+        return read, write
+
+    def setup(self, start_time: float) -> None:
+        self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
+
+    def enter_initialization(self) -> None:
+        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        self._state = "initialized"
+
+    def step(self, t: float, h: float) -> None:
+        self._call(f"fmi2DoStep(t={t!r}, h={h!r})", self._fmu.doStep, t, h)
+
+    def close(self) -> None:
+        """fmi2Terminate where FMI allows it (not after error or fatal), then always free: no leaks."""
+        state, self._state = self._state, "closed"
+        calls = [self._fmu.terminate] if state == "initialized" else []
+        if state in ("instantiated", "initialized", "broken"):
+            calls.append(self._fmu.freeInstance)  # also unloads the library
+        elif state == "loaded":
+            calls.append(self._fmu.freeLibrary)
+        for call in calls:
+            try:
+                call()
+            except Exception:
+                pass  # closing goes on, for this instance and the others
+        self._callbacks = None

@@ -1,0 +1,110 @@
+"""What the master needs to know of a model, from either source: an FMU's modelDescription.xml
+or a block's Interface. Both give the same ModelInfo for the same model, so the system structure
+(and every check on it) is independent of the backend."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+TYPES = ("Real", "Integer", "Boolean", "String")
+# How a value of each type reaches Python through FMI (fmpy reads a Boolean as a C int: bool() it)
+CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+
+
+@dataclass(frozen=True)
+class Var:
+    name: str
+    causality: str  # parameter, input, output (other FMI causalities are kept but never connected)
+    type: str
+    start: object = None
+    unit: str = ""
+    description: str = ""
+    vr: int = -1  # value reference; -1 for in-process blocks
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    name: str
+    description: str
+    variables: tuple[Var, ...]
+    feedthrough: bool  # some output depends on an input at the same instant
+    default_step: float | None = None
+    _index: dict = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "_index", {v.name: v for v in self.variables})
+
+    def __getitem__(self, name: str) -> Var:
+        return self._index[name]
+
+    def get(self, name: str) -> Var | None:
+        return self._index.get(name)
+
+    def names(self, *causalities: str) -> list[str]:
+        return [v.name for v in self.variables if v.causality in causalities]
+
+
+def coerce(type_: str, value, what: str = "value"):
+    """`value` as FMI passes a `type_` value to Python (float, int, bool, str); ValueError if it is not one.
+
+    The direct backend sets and reads through this too, which is what makes it bit-identical to FMI.
+    """
+    if type_ == "Real":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{what} must be a number (Real), got {value!r}")
+        return float(value)
+    if type_ == "Integer":
+        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
+            raise ValueError(f"{what} must be a whole number (Integer), got {value!r}")
+        return int(value)
+    if type_ == "Boolean":
+        if not isinstance(value, bool) and value not in (0, 1):
+            raise ValueError(f"{what} must be true or false (Boolean), got {value!r}")
+        return bool(value)
+    if not isinstance(value, str):
+        raise ValueError(f"{what} must be a string (String), got {value!r}")
+    return value
+
+
+def from_interface(iface) -> ModelInfo:
+    """ModelInfo of a components.interface.Interface (the direct backend)."""
+    return ModelInfo(iface.model_name, iface.description,
+                     tuple(Var(v.name, v.causality, v.type, coerce(v.type, v.start, v.name), v.unit, v.description)
+                           for v in iface.variables),
+                     bool(iface.feedthrough), float(iface.default_step))
+
+
+def _parse_start(type_: str, text: str | None):
+    if text is None:
+        return None
+    if type_ == "Real":
+        return float(text)
+    if type_ == "Integer":
+        return int(text)
+    if type_ == "Boolean":
+        return text in ("true", "1")
+    return text
+
+
+def from_model_description(path: Path):
+    """(ModelInfo, fmpy ModelDescription) of an FMU file."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(path))
+    if md.coSimulation is None:
+        raise ValueError(f"{path} is not a co-simulation FMU")
+    variables = tuple(Var(v.name, v.causality, v.type, _parse_start(v.type, v.start), v.unit or "",
+                          v.description or "", v.valueReference)
+                      for v in md.modelVariables if v.type in TYPES)
+    # FMI 2.0: an output without a `dependencies` attribute depends on every input
+    feedthrough = any(o.dependencies is None or any(d.causality == "input" for d in o.dependencies)
+                      for o in md.outputs)
+    step = md.defaultExperiment.stepSize if md.defaultExperiment else None
+    info = ModelInfo(md.coSimulation.modelIdentifier, md.description or "", variables, feedthrough,
+                     float(step) if step else None)
+    return info, md
+
+
+def is_finite(value) -> bool:
+    return not isinstance(value, float) or math.isfinite(value)

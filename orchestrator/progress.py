@@ -1,0 +1,34 @@
+"""A one-line progress bar on a terminal: simulated time, wall time, estimated time left."""
+from __future__ import annotations
+
+import sys
+import time as clock
+
+from .observers import Observer
+
+
+class ProgressBar(Observer):
+    def __init__(self, stream=None, width: int = 30, every: float = 0.2):
+        self.stream = stream or sys.stderr
+        self.width, self.every = width, every
+
+    def start(self, columns, types, start_time, stop_time):
+        self.t0, self.t1 = start_time, stop_time
+        self.began = self.shown = clock.monotonic()
+
+    def sample(self, time, row):
+        now = clock.monotonic()
+        if now - self.shown >= self.every or time >= self.t1:
+            self.shown = now
+            self._draw(time, now - self.began)
+
+    def _draw(self, time, wall):
+        done = (time - self.t0) / (self.t1 - self.t0) if self.t1 > self.t0 else 1.0
+        eta = wall * (1 - done) / done if done > 0 else float("nan")
+        bar = "#" * int(done * self.width)
+        self.stream.write(f"\r[{bar:<{self.width}}] {time:.3f}/{self.t1:g} s  wall {wall:.1f} s  ETA {eta:.1f} s ")
+        self.stream.flush()
+
+    def finish(self, status):
+        self.stream.write("\n")
+        self.stream.flush()

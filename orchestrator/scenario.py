@@ -1,0 +1,336 @@
+"""Scenario files (TOML) -> a checked, frozen Scenario. Only the form is checked here; names of
+models and variables are checked against the models in structure.py, still naming file and key.
+
+See docs/orchestrator.md for the schema; every key is listed in the TOP/INSTANCE/... tables below.
+"""
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import timebase
+from .errors import ScenarioError
+from .naming import DEFAULT_INDEXED_NAMES
+
+COUPLINGS = ("gauss-seidel", "jacobi")
+EXTRAPOLATIONS = ("hold", "linear")
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+TOP = {
+    "description": "free text", "start_time": "seconds (default 0)", "stop_time": "seconds",
+    "step": "default communication step of every instance, seconds",
+    "base_step": "seconds (default: the greatest common divisor of the instance steps)",
+    "coupling": f"one of {COUPLINGS} (default gauss-seidel)",
+    "extrapolation": f"one of {EXTRAPOLATIONS} (default hold)",
+    "fmu_dir": "folder of <model>.fmu files, relative to the scenario (default ../build/fmus)",
+    "fmus": "table model -> .fmu file", "auto_connect": "true/false (default true)",
+    "indexed_names": "table local-name pattern -> global-name template", "instances": "table of instances",
+    "connections": "table 'target.input' = 'source.output'", "overrides": "array of override tables",
+    "record": "table with variables and interval",
+}
+INSTANCE = {"model": "model identifier", "step": "seconds", "index": "integer >= 1 (indexed instance)",
+            "parameters": "table name -> value", "inputs": "table name -> start value"}
+OVERRIDE = {"variable": "'instance.input' (patterns allowed)", "value": "number or boolean",
+            "start_time": "seconds (default: start)", "stop_time": "seconds (default: never)"}
+RECORD = {"variables": "list of 'instance.variable' patterns (default: every output)",
+          "interval": "seconds (default: the base step)"}
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One value for an instance's variable(s): `name` may be a pattern; `table` is where it came from."""
+    name: str
+    value: object
+    table: str  # "parameters", "inputs" or "--set"
+    where: str
+    key: str
+
+
+@dataclass(frozen=True)
+class InstanceSpec:
+    name: str
+    model: str
+    step: int  # ticks
+    index: int | None
+    settings: tuple[Setting, ...]
+
+
+@dataclass(frozen=True)
+class ConnectionSpec:
+    target: str  # 'instance.input' or pattern
+    source: str  # 'instance.output' or template
+    where: str
+    key: str
+
+
+@dataclass(frozen=True)
+class OverrideSpec:
+    variable: str
+    value: object
+    start: int  # ticks
+    stop: int | None
+    where: str
+    key: str
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    description: str
+    start: int  # ticks
+    stop: int
+    base_step: int
+    coupling: str
+    extrapolation: str
+    fmu_files: dict[str, Path]  # explicit [fmus] entries
+    fmu_dir: Path
+    auto_connect: bool
+    indexed_names: tuple[tuple[str, str], ...]
+    instances: tuple[InstanceSpec, ...]
+    connections: tuple[ConnectionSpec, ...]
+    overrides: tuple[OverrideSpec, ...]
+    record: tuple[str, ...] | None  # None: every output
+    record_interval: int
+    data: dict = field(compare=False, repr=False)  # the TOML after --set, for the run summary
+
+    def instance(self, name: str) -> InstanceSpec:
+        return next(i for i in self.instances if i.name == name)
+
+    def where(self) -> str:
+        return str(self.path)
+
+
+# ---------------------------------------------------------------------------------------------
+class _Table:
+    """A TOML table being read: typed lookups, and an error naming file and key for anything wrong."""
+
+    def __init__(self, data: dict, key: str, file: str, cli_keys: set[str], allowed: dict[str, str]):
+        self.data, self.key, self.file, self.cli_keys, self.allowed = data, key, file, cli_keys, allowed
+        if not isinstance(data, dict):
+            raise self.error("", f"must be a table, got {data!r}")
+        unknown = [k for k in data if k not in allowed]
+        if unknown:
+            listing = "; ".join(f"{k} ({what})" for k, what in allowed.items())
+            raise self.error(unknown[0], f"unknown key; allowed here: {listing}")
+
+    def path(self, name: str) -> str:
+        return f"{self.key}.{name}" if self.key and name else (name or self.key)
+
+    def origin(self, name: str) -> str:
+        full = self.path(name)
+        return "--set" if any(full == k or full.startswith(k + ".") for k in self.cli_keys) else self.file
+
+    def error(self, name: str, message: str) -> ScenarioError:
+        return ScenarioError(self.origin(name), self.path(name), message)
+
+    def table(self, name: str, allowed: dict[str, str] | None = None) -> "_Table":
+        value = self.data.get(name, {})
+        if allowed is None:  # free keys
+            if not isinstance(value, dict):
+                raise self.error(name, f"must be a table, got {value!r}")
+            allowed = {k: "" for k in value}
+        return _Table(value, self.path(name), self.file, self.cli_keys, allowed)
+
+    def get(self, name: str, types: tuple, default=None, required: bool = False):
+        if name not in self.data:
+            if required:
+                raise self.error(name, f"is required ({self.allowed.get(name, '')})")
+            return default
+        value = self.data[name]
+        if isinstance(value, bool) and bool not in types or not isinstance(value, types):
+            raise self.error(name, f"must be {self.allowed.get(name) or ' or '.join(t.__name__ for t in types)}, "
+                                   f"got {value!r}")
+        return value
+
+    def choice(self, name: str, options: tuple[str, ...]) -> str:
+        value = self.get(name, (str,), options[0])
+        if value not in options:
+            raise self.error(name, f"must be one of {', '.join(options)}; got {value!r}")
+        return value
+
+    def seconds(self, name: str, default=None, required: bool = False, positive: bool = True) -> int | None:
+        value = self.get(name, (int, float), default, required)
+        if value is None:
+            return None
+        try:
+            ticks = timebase.to_ticks(value)
+        except ValueError as e:
+            raise self.error(name, str(e)) from None
+        if ticks < 0 or positive and ticks == 0:
+            raise self.error(name, f"must be {'> 0' if positive else '>= 0'} s, got {value!r}")
+        return ticks
+
+
+def parse_assignment(text: str) -> tuple[str, object]:
+    """'a.b=V' -> ('a.b', V): V read as a TOML value (1e5, true, [1, 2]), else kept as a string."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ScenarioError("--set", text, "expected KEY=VALUE, e.g. stop_time=2 or plant.cable.k=1e5")
+    try:
+        return key, tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, raw.strip()
+
+
+def _apply_cli(data: dict, assignments, instance_settings: dict) -> set[str]:
+    """Put scenario-key assignments into `data`; instance ones (first part names an instance) aside."""
+    keys = set()
+    instances = data.get("instances", {}) if isinstance(data.get("instances"), dict) else {}
+    for text in assignments:
+        key, value = parse_assignment(text)
+        head, _, rest = key.partition(".")
+        if head in instances and rest:
+            instance_settings.setdefault(head, []).append((rest, value, text))
+            continue
+        node = data
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ScenarioError("--set", key, f"'{p}' is not a table")
+        node[parts[-1]] = value
+        keys.add(key)
+    return keys
+
+
+# ---------------------------------------------------------------------------------------------
+def _expand(name: str, value) -> list[tuple[str, object]]:
+    """Arrays spell vectors and matrices: 'x' = [a, b] -> x[1], x[2]; [[..], [..]] -> x[i,k]."""
+    if not isinstance(value, list):
+        return [(name, value)]
+    if all(isinstance(row, list) for row in value) and value:
+        return [(f"{name}[{i},{k}]", x) for i, row in enumerate(value, 1) for k, x in enumerate(row, 1)]
+    return [(f"{name}[{i}]", x) for i, x in enumerate(value, 1)]
+
+
+def _scalar_ok(value) -> bool:
+    return isinstance(value, (bool, int, str)) or isinstance(value, float) and not math.isnan(value)
+
+
+def _settings(t: _Table, table: str) -> list[Setting]:
+    out = []
+    for name, value in t.table(table).data.items():
+        for n, x in _expand(name, value):
+            if not _scalar_ok(x):
+                raise t.error(f"{table}.{name}", f"must be a number, boolean, string or array of them, got {x!r}")
+            out.append(Setting(n, x, table, t.origin(f"{table}.{name}"), t.path(f"{table}.{name}")))
+    return out
+
+
+def _instances(top: _Table, default_step: int | None, cli: dict) -> list[InstanceSpec]:
+    table = top.table("instances")
+    if not table.data:
+        raise top.error("instances", "at least one instance is required, e.g. [instances.plant] model = \"Plant\"")
+    out = []
+    for name in table.data:
+        if not IDENTIFIER.match(name) or name in TOP:
+            raise table.error(name, "instance names are identifiers (letters, digits, _) other than top-level keys")
+        t = table.table(name, INSTANCE)
+        model = t.get("model", (str,), required=True)
+        step = t.seconds("step", required=default_step is None) or default_step
+        index = t.get("index", (int,))
+        if index is not None and index < 1:
+            raise t.error("index", f"must be an integer >= 1, got {index}")
+        settings = _settings(t, "parameters") + _settings(t, "inputs")
+        for rest, value, text in cli.pop(name, []):
+            for n, x in _expand(rest, value):
+                settings.append(Setting(n, x, "--set", "--set", text))
+        out.append(InstanceSpec(name, model, step, index, tuple(settings)))
+    return out
+
+
+def _connections(top: _Table) -> list[ConnectionSpec]:
+    t = top.table("connections")
+    out = []
+    for target, source in t.data.items():
+        if not isinstance(source, str):
+            raise t.error(target, f"must be a string 'instance.output', got {source!r}")
+        for side, text in (("target", target), ("source", source)):
+            if "." not in text:
+                raise t.error(target, f"{side} '{text}' must be written 'instance.variable'")
+        out.append(ConnectionSpec(target, source, t.origin(target), t.path(target)))
+    return out
+
+
+def _overrides(top: _Table, start: int) -> list[OverrideSpec]:
+    items = top.get("overrides", (list,), [])
+    out = []
+    for k, item in enumerate(items):
+        t = _Table(item, f"overrides[{k}]", top.file, top.cli_keys, OVERRIDE)
+        variable = t.get("variable", (str,), required=True)
+        value = t.get("value", (int, float, bool), required=True)
+        on = t.seconds("start_time", positive=False)
+        off = t.seconds("stop_time", positive=False)
+        out.append(OverrideSpec(variable, value, start if on is None else on, off, t.origin("variable"), t.key))
+    return out
+
+
+def _gcd(values) -> int:
+    return math.gcd(*values)
+
+
+def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None) -> Scenario:
+    """Read and check a scenario; `assignments` are --set KEY=VALUE texts, `fmu_dir` replaces fmu_dir."""
+    path = Path(path)
+    file = str(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(file, "", "no such scenario file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ScenarioError(file, "", f"cannot read: {e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(file, "", f"not valid TOML: {e}") from None
+    cli: dict = {}
+    cli_keys = _apply_cli(data, assignments, cli)
+    top = _Table(data, "", file, cli_keys, TOP)
+
+    start = top.seconds("start_time", 0, positive=False)
+    stop = top.seconds("stop_time", required=True)
+    if stop <= start:
+        raise top.error("stop_time", f"must be after start_time ({timebase.to_seconds(start)} s)")
+    instances = _instances(top, top.seconds("step"), cli)
+    steps = [i.step for i in instances]
+    base = top.seconds("base_step") or _gcd(steps)
+    for i in instances:
+        if i.step % base:
+            raise ScenarioError(file, f"instances.{i.name}.step", f"{timebase.to_seconds(i.step)} s is not a whole "
+                                f"multiple of base_step = {timebase.to_seconds(base)} s")
+        if (stop - start) % i.step:
+            raise top.error("stop_time", f"the run ({timebase.to_seconds(stop - start)} s) must be a whole number "
+                                         f"of steps of every instance; '{i.name}' steps {timebase.to_seconds(i.step)} s")
+    record = top.table("record", RECORD)
+    variables = record.get("variables", (list,))
+    if variables is not None and not all(isinstance(v, str) for v in variables):
+        raise record.error("variables", "must be a list of strings like 'plant.load.x[*]'")
+    interval = record.seconds("interval") or base
+    if interval % base:
+        raise record.error("interval", f"must be a whole multiple of the base step ({timebase.to_seconds(base)} s)")
+
+    fmus = top.table("fmus")
+    files = {}
+    for model, f in fmus.data.items():
+        if not isinstance(f, str):
+            raise fmus.error(model, f"must be a path to an .fmu file, got {f!r}")
+        files[model] = (path.parent / f).resolve() if fmus.origin(model) == file else Path(f).resolve()
+    if fmu_dir is None:
+        fmu_text = top.get("fmu_dir", (str,), "../build/fmus")
+        fmu_dir = (path.parent / fmu_text) if top.origin("fmu_dir") == file else Path(fmu_text)
+
+    indexed = top.table("indexed_names") if "indexed_names" in data else None
+    names = DEFAULT_INDEXED_NAMES if indexed is None else tuple(indexed.data.items())
+    for pattern, template in names:
+        if not isinstance(template, str) or template.count("*") != pattern.count("*"):
+            raise top.error(f"indexed_names.{pattern}", "must be a string with as many '*' as the pattern")
+
+    return Scenario(
+        path=path, description=top.get("description", (str,), ""), start=start, stop=stop, base_step=base,
+        coupling=top.choice("coupling", COUPLINGS), extrapolation=top.choice("extrapolation", EXTRAPOLATIONS),
+        fmu_files=files, fmu_dir=Path(fmu_dir).resolve(), auto_connect=top.get("auto_connect", (bool,), True),
+        indexed_names=tuple(names), instances=tuple(instances), connections=tuple(_connections(top)),
+        overrides=tuple(_overrides(top, start)), record=None if variables is None else tuple(variables),
+        record_interval=interval, data=data)

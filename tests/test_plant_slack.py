@@ -1,0 +1,42 @@
+"""Tension-only (slack-able) cables never push; bilateral ones do, in the same motion."""
+from __future__ import annotations
+
+import numpy as np
+
+from components.plant import mechanics as mech
+from components.plant.cartesian import CartesianIntegrator
+from components.plant.params import PlantParams
+from components.plant.state import Inputs, cable_kinematics, to_bodies
+from plant_cases import excited_state
+
+
+def tensions_and_energy(p, steps=1000, h=1e-3):
+    it = CartesianIntegrator(p, max_step=2.5e-4)
+    it.load(to_bodies(p, excited_state(p, seed=11, stretch=0.02)))
+    u = Inputs.zero(p.n)
+    E0 = mech.kinetic_energy(p, it.bodies()) + mech.potential_energy(p, it.bodies())
+    T_min, E_err, slack_seen = np.inf, 0.0, False
+    for _ in range(steps):
+        it.step(u, h)
+        b = it.bodies()
+        _, _, l, dl = cable_kinematics(p, b)
+        T = mech.tension(p, l, dl)
+        T_min = min(T_min, T.min())
+        slack_seen |= bool(np.any(l < p.L))
+        E_err = max(E_err, abs(mech.kinetic_energy(p, b) + mech.potential_energy(p, b) - E0))
+    return T_min, E_err / abs(E0), slack_seen
+
+
+def test_tension_only_cables_go_slack_without_pushing_and_conserve_energy():
+    # free fall with zero thrust and stretched, swinging cables: the cables go slack and snap taut
+    bilateral = PlantParams.paper(k=1e3, c=0.0)
+    T_bi, _, slack_bi = tensions_and_energy(bilateral)
+    assert slack_bi and T_bi < -1.0                  # a bilateral spring pushes when compressed
+    T_to, E_err, slack = tensions_and_energy(bilateral.with_(tension_only=True))
+    assert slack and T_to == 0.0 and E_err < 1e-6    # energy: the force is continuous in l
+
+
+def test_tension_only_damper_never_pushes():
+    p = PlantParams.paper(k=1e3, c=20.0, tension_only=True)
+    T_min, _, slack = tensions_and_energy(p)
+    assert slack and T_min >= 0.0
