@@ -167,6 +167,9 @@ class Master:
             self._call(0, run.write, run.inputs)
             self._call(0, run.slave.exit_initialization)
             self._call(0, run.publish, 0)
+        for run in self.order:  # the initial outputs are the first samples a connection receives
+            for feed in run.feeds:
+                feed.take()
         for obs in self.observers:
             obs.start(self.columns, self.types, t0, self.seconds(self.total))
         self._record(0)

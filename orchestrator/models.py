@@ -3,7 +3,6 @@ or a block's Interface. Both give the same ModelInfo for the same model, so the 
 (and every check on it) is independent of the backend."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -104,7 +103,3 @@ def from_model_description(path: Path):
     info = ModelInfo(md.coSimulation.modelIdentifier, md.description or "", variables, feedthrough,
                      float(step) if step else None)
     return info, md
-
-
-def is_finite(value) -> bool:
-    return not isinstance(value, float) or math.isfinite(value)

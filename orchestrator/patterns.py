@@ -25,9 +25,10 @@ def match(pattern: str, name: str) -> tuple[str, ...] | None:
 
 
 def fill(template: str, captures: tuple[str, ...], **fields) -> str:
-    """Put the captures into the template's '*'s in order, then {field}s; the counts must agree."""
+    """Put the captures into the template's '*'s in order, then {field}s. The counts must agree,
+    unless the template has no '*' at all (many names to one)."""
     parts = template.split("*")
-    if len(parts) - 1 != len(captures):
+    if len(parts) > 1 and len(parts) - 1 != len(captures):
         raise ValueError(f"template '{template}' has {len(parts) - 1} '*' but the pattern captured {len(captures)}")
     out = parts[0] + "".join(c + p for c, p in zip(captures, parts[1:]))
     for key, value in fields.items():

@@ -11,6 +11,7 @@ class ProgressBar(Observer):
     def __init__(self, stream=None, width: int = 30, every: float = 0.2):
         self.stream = stream or sys.stderr
         self.width, self.every = width, every
+        self.began = None
 
     def start(self, columns, types, start_time, stop_time):
         self.t0, self.t1 = start_time, stop_time
@@ -30,5 +31,7 @@ class ProgressBar(Observer):
         self.stream.flush()
 
     def finish(self, status):
+        if self.began is None:
+            return
         self.stream.write("\n")
         self.stream.flush()

@@ -5,6 +5,7 @@ See docs/orchestrator.md for the schema; every key is listed in the TOP/INSTANCE
 """
 from __future__ import annotations
 
+import difflib
 import math
 import re
 import tomllib
@@ -18,6 +19,7 @@ from .naming import DEFAULT_INDEXED_NAMES
 COUPLINGS = ("gauss-seidel", "jacobi")
 EXTRAPOLATIONS = ("hold", "linear")
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
 
 TOP = {
     "description": "free text", "start_time": "seconds (default 0)", "stop_time": "seconds",
@@ -107,24 +109,29 @@ class Scenario:
 class _Table:
     """A TOML table being read: typed lookups, and an error naming file and key for anything wrong."""
 
-    def __init__(self, data: dict, key: str, file: str, cli_keys: set[str], allowed: dict[str, str]):
+    def __init__(self, data: dict, key: str, file: str, cli_keys: set[str], allowed: dict[str, str], raw: str = ""):
         self.data, self.key, self.file, self.cli_keys, self.allowed = data, key, file, cli_keys, allowed
+        self.raw = raw or key  # unquoted dotted key, to compare with --set keys
         if not isinstance(data, dict):
             raise self.error("", f"must be a table, got {data!r}")
         unknown = [k for k in data if k not in allowed]
         if unknown:
-            listing = "; ".join(f"{k} ({what})" for k, what in allowed.items())
-            raise self.error(unknown[0], f"unknown key; allowed here: {listing}")
+            close = difflib.get_close_matches(unknown[0], list(allowed), n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise self.error(unknown[0], f"unknown key{hint}; allowed here: {', '.join(allowed)}")
 
-    def path(self, name: str) -> str:
-        return f"{self.key}.{name}" if self.key and name else (name or self.key)
+    def path(self, *parts: str) -> str:
+        """The key as TOML spells it: parts that are not bare keys are quoted ("cable.k")."""
+        shown = [p if BARE_KEY.match(p) else f'"{p}"' for p in parts if p]
+        return ".".join(([self.key] if self.key else []) + shown)
 
-    def origin(self, name: str) -> str:
-        full = self.path(name)
+    def origin(self, *parts: str) -> str:
+        full = ".".join(([self.raw] if self.raw else []) + [p for p in parts if p])
         return "--set" if any(full == k or full.startswith(k + ".") for k in self.cli_keys) else self.file
 
-    def error(self, name: str, message: str) -> ScenarioError:
-        return ScenarioError(self.origin(name), self.path(name), message)
+    def error(self, *parts_and_message: str) -> ScenarioError:
+        *parts, message = parts_and_message
+        return ScenarioError(self.origin(*parts), self.path(*parts), message)
 
     def table(self, name: str, allowed: dict[str, str] | None = None) -> "_Table":
         value = self.data.get(name, {})
@@ -132,7 +139,8 @@ class _Table:
             if not isinstance(value, dict):
                 raise self.error(name, f"must be a table, got {value!r}")
             allowed = {k: "" for k in value}
-        return _Table(value, self.path(name), self.file, self.cli_keys, allowed)
+        raw = f"{self.raw}.{name}" if self.raw else name
+        return _Table(value, self.path(name), self.file, self.cli_keys, allowed, raw)
 
     def get(self, name: str, types: tuple, default=None, required: bool = False):
         if name not in self.data:
@@ -216,8 +224,8 @@ def _settings(t: _Table, table: str) -> list[Setting]:
     for name, value in t.table(table).data.items():
         for n, x in _expand(name, value):
             if not _scalar_ok(x):
-                raise t.error(f"{table}.{name}", f"must be a number, boolean, string or array of them, got {x!r}")
-            out.append(Setting(n, x, table, t.origin(f"{table}.{name}"), t.path(f"{table}.{name}")))
+                raise t.error(table, name, f"must be a number, boolean, string or array of them, got {x!r}")
+            out.append(Setting(n, x, table, t.origin(table, name), t.path(table, name)))
     return out
 
 
@@ -260,12 +268,12 @@ def _overrides(top: _Table, start: int) -> list[OverrideSpec]:
     items = top.get("overrides", (list,), [])
     out = []
     for k, item in enumerate(items):
-        t = _Table(item, f"overrides[{k}]", top.file, top.cli_keys, OVERRIDE)
+        t = _Table(item, f"overrides[{k}]", top.file, top.cli_keys, OVERRIDE, raw=f"overrides.{k}")
         variable = t.get("variable", (str,), required=True)
         value = t.get("value", (int, float, bool), required=True)
         on = t.seconds("start_time", positive=False)
         off = t.seconds("stop_time", positive=False)
-        out.append(OverrideSpec(variable, value, start if on is None else on, off, t.origin("variable"), t.key))
+        out.append(OverrideSpec(variable, value, start if on is None else on, off, t.origin(), t.key))
     return out
 
 
@@ -325,7 +333,7 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
     names = DEFAULT_INDEXED_NAMES if indexed is None else tuple(indexed.data.items())
     for pattern, template in names:
         if not isinstance(template, str) or template.count("*") != pattern.count("*"):
-            raise top.error(f"indexed_names.{pattern}", "must be a string with as many '*' as the pattern")
+            raise top.error("indexed_names", pattern, "must be a string with as many '*' as the pattern")
 
     return Scenario(
         path=path, description=top.get("description", (str,), ""), start=start, stop=stop, base_step=base,

@@ -53,6 +53,7 @@ class SystemStructure:
     order: tuple[str, ...]  # sources before the feedthrough instances they feed
     overrides: tuple[Override, ...]
     record: tuple[tuple[str, str], ...]  # (instance, variable)
+    warnings: tuple[str, ...] = ()
 
     def instance(self, name: str) -> InstanceDef:
         return next(i for i in self.instances if i.name == name)
@@ -108,19 +109,20 @@ def _instances(sc: Scenario, models: dict[str, ModelInfo]) -> dict[str, Instance
 
 def _check_pair(src: InstanceDef, out: str, dst: InstanceDef, inp: str, where: str, key: str):
     o, i = src.model.get(out), dst.model.get(inp)
-    if o is None or o.causality != "output":
-        what = "no variable" if o is None else f"a {o.causality}, not an output:"
-        raise ScenarioError(where, key, f"{src.model.name} has {what} '{out}'"
-                                        f"{_suggest(out, src.model.names('output')) if o is None else ''}")
+    if o is None:
+        raise ScenarioError(where, key, f"{src.model.name} has no variable '{out}'{_suggest(out, src.model.names('output'))}")
+    if o.causality != "output":
+        raise ScenarioError(where, key, f"'{out}' of {src.model.name} is {o.causality}, not output: a source must be an output")
     if src.name == dst.name:
         raise ScenarioError(where, key, f"'{src.name}.{out}' would feed its own instance")
     if o.type != i.type:
         raise ScenarioError(where, key, f"type mismatch: {src.name}.{out} is {o.type}, {dst.name}.{inp} is {i.type}")
-    if o.unit and i.unit and o.unit != i.unit:
-        raise ScenarioError(where, key, f"unit mismatch: {src.name}.{out} is in {o.unit}, {dst.name}.{inp} in {i.unit}")
+    if o.unit and i.unit and o.unit != i.unit:  # the toys mix units freely, so a warning, not an error
+        return f"{key}: unit mismatch: {src.name}.{out} is in {o.unit}, {dst.name}.{inp} in {i.unit}"
+    return None
 
 
-def _explicit(sc: Scenario, insts: dict[str, InstanceDef]) -> dict[tuple[str, str], Connection]:
+def _explicit(sc: Scenario, insts: dict[str, InstanceDef], warnings: list) -> dict[tuple[str, str], Connection]:
     made: dict[tuple[str, str], Connection] = {}
     for c in sc.connections:
         t_inst, t_var = _split(c.target, insts, c.where, c.key)
@@ -132,7 +134,7 @@ def _explicit(sc: Scenario, insts: dict[str, InstanceDef]) -> dict[tuple[str, st
                 out = patterns.fill(s_var, captures)
             except ValueError as e:
                 raise ScenarioError(c.where, c.key, str(e)) from None
-            _check_pair(src, out, dst, inp, c.where, c.key)
+            warnings.append(_check_pair(src, out, dst, inp, c.where, c.key))
             if (t_inst, inp) in made:
                 raise ScenarioError(c.where, c.key, f"{t_inst}.{inp} is already fed by "
                                                     f"{made[(t_inst, inp)].origin}; an input has one source")
@@ -140,7 +142,7 @@ def _explicit(sc: Scenario, insts: dict[str, InstanceDef]) -> dict[tuple[str, st
     return made
 
 
-def _default_rule(sc: Scenario, insts: dict[str, InstanceDef], made: dict) -> None:
+def _default_rule(sc: Scenario, insts: dict[str, InstanceDef], made: dict, warnings: list) -> None:
     outputs: dict[str, list[tuple[str, str]]] = {}
     for inst in insts.values():
         for name in inst.model.names("output"):
@@ -156,7 +158,7 @@ def _default_rule(sc: Scenario, insts: dict[str, InstanceDef], made: dict) -> No
                                     f"several outputs: {', '.join('.'.join(s) for s in sources)}; connect it explicitly")
             if sources:
                 src, out = sources[0]
-                _check_pair(insts[src], out, inst, inp, sc.where(), f"default rule for {inst.name}.{inp}")
+                warnings.append(_check_pair(insts[src], out, inst, inp, sc.where(), f"default rule for {inst.name}.{inp}"))
                 made[(inst.name, inp)] = Connection(src, out, inst.name, inp, "default rule")
 
 
@@ -165,9 +167,16 @@ def _unfed(sc: Scenario, insts: dict[str, InstanceDef], made: dict) -> None:
         missing = [n for n in inst.model.names("input") if (inst.name, n) not in made and n not in inst.values]
         if missing:
             shown = ", ".join(missing[:8]) + (f" and {len(missing) - 8} more" if len(missing) > 8 else "")
+            example = f'"{missing[0]}" = {_toml(inst.model[missing[0]].start)}'
             raise ScenarioError(sc.where(), f"instances.{inst.name}",
                                 f"inputs with no source and no start value: {shown}. Connect them, or give "
-                                f"values in [instances.{inst.name}.inputs] (patterns allowed, e.g. \"{missing[0]}\" = 0.0)")
+                                f"values in [instances.{inst.name}.inputs] (patterns allowed), e.g. {example}")
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return f'"{value}"' if isinstance(value, str) else repr(value)
 
 
 def _order(sc: Scenario, insts: dict[str, InstanceDef], conns) -> list[str]:
@@ -210,11 +219,11 @@ def _record(sc: Scenario, insts: dict[str, InstanceDef]) -> list[tuple[str, str]
 
 
 def build_structure(sc: Scenario, models: dict[str, ModelInfo]) -> SystemStructure:
-    insts = _instances(sc, models)
-    made = _explicit(sc, insts)
+    insts, warnings = _instances(sc, models), []
+    made = _explicit(sc, insts, warnings)
     if sc.auto_connect:
-        _default_rule(sc, insts, made)
+        _default_rule(sc, insts, made, warnings)
     _unfed(sc, insts, made)
     conns = tuple(made.values())
     return SystemStructure(sc, tuple(insts.values()), conns, tuple(_order(sc, insts, conns)),
-                           tuple(_overrides(sc, insts)), tuple(_record(sc, insts)))
+                           tuple(_overrides(sc, insts)), tuple(_record(sc, insts)), tuple(filter(None, warnings)))

@@ -58,7 +58,7 @@ class BlockSlave:
         self._call("fmi2ExitInitializationMode", self.block.initialize, self.start_time)
 
     def step(self, t: float, h: float) -> None:
-        self._call(f"fmi2DoStep(t={t!r}, h={h!r})", self.block.step, t, h)
+        self._call("fmi2DoStep", self.block.step, t, h)
 
     def close(self) -> None:
         self.block = None

@@ -134,7 +134,7 @@ class FmuSlave:
         self._state = "initialized"
 
     def step(self, t: float, h: float) -> None:
-        self._call(f"fmi2DoStep(t={t!r}, h={h!r})", self._fmu.doStep, t, h)
+        self._call("fmi2DoStep", self._fmu.doStep, t, h)
 
     def close(self) -> None:
         """fmi2Terminate where FMI allows it (not after error or fatal), then always free: no leaks."""

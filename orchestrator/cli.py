@@ -1,0 +1,121 @@
+"""The `quadload` command: run a scenario, plot its results, describe an FMU.
+
+Errors print one line on stderr and exit 1 (usage errors: 2); no traceback for anything the
+project reports on purpose (QuadloadError) or for missing files.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from components.errors import QuadloadError
+
+from .backends import BACKENDS
+from .timebase import to_seconds
+
+PROG = "quadload"
+
+
+def _run(args) -> int:
+    from .progress import ProgressBar
+    from .run import run_scenario
+
+    show = not args.quiet and sys.stderr.isatty()
+    result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
+                          observers=[ProgressBar()] if show else [])
+    for w in result.summary.get("warnings", []):
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
+    if result.status != "ok":
+        print(f"{PROG}: run failed: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
+        return 1
+    m = result.summary["metrics"]
+    print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
+    return 0
+
+
+def _check(args) -> int:
+    from .run import check_scenario
+    st = check_scenario(args.scenario, args.set, args.backend, args.fmus)
+    sc = st.scenario
+    print(f"{sc.path}: {len(st.instances)} instances, {len(st.connections)} connections, {sc.coupling}, "
+          f"base step {to_seconds(sc.base_step)} s, {to_seconds(sc.stop - sc.start)} s")
+    print("order: " + " -> ".join(st.order))
+    if args.verbose:
+        for c in st.connections:
+            print(f"  {c.source}.{c.output} -> {c.target}.{c.input}   ({c.origin})")
+    for w in st.warnings:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
+    return 0
+
+
+def _plot(args) -> int:
+    from .plot import plot
+    print(plot(args.results, args.out, args.variables))
+    return 0
+
+
+def _info(args) -> int:
+    from .info import describe
+    if not Path(args.fmu).is_file():
+        raise FileNotFoundError(f"no such FMU file: {args.fmu}")
+    print(describe(Path(args.fmu), args.causality or ("parameter", "input", "output")))
+    return 0
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", type=Path, help="scenario file (.toml)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override: INSTANCE.VARIABLE=V (parameter or input start value, e.g. plant.cable.k=1e5) "
+                        "or a scenario key (stop_time=2, record.interval=0.01); repeatable")
+    p.add_argument("--backend", choices=BACKENDS, default="fmu",
+                   help="fmu: the FMUs through FMPy (default); direct: the same blocks in process, no FMI")
+    p.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run a scenario", description="Run a scenario file; results go to one folder "
+                         "(results.csv, summary.json). Exit status 0 only if the run completed.")
+    _scenario_args(run)
+    run.add_argument("--out", type=Path, help="results folder (default: results/<scenario name>)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar (it is shown only on a terminal anyway)")
+    run.set_defaults(func=_run)
+
+    check = sub.add_parser("check", help="check a scenario without running it", description="Load a scenario "
+                           "and its models, build and check the connection graph, print the order.")
+    _scenario_args(check)
+    check.add_argument("--verbose", "-v", action="store_true", help="list every connection and where it comes from")
+    check.set_defaults(func=_check)
+
+    plot = sub.add_parser("plot", help="plot a results folder or CSV", description="Plot results, one panel "
+                          "per signal group, into a PNG (default: results.png next to the CSV).")
+    plot.add_argument("results", type=Path, help="results folder or results.csv")
+    plot.add_argument("--out", type=Path, help="PNG file to write")
+    plot.add_argument("--variables", nargs="+", metavar="PATTERN", help="only columns matching these, e.g. 'plant.load.x[*]'")
+    plot.set_defaults(func=_plot)
+
+    info = sub.add_parser("info", help="describe an FMU", description="Print an FMU's model, feedthrough, "
+                          "default experiment and variables.")
+    info.add_argument("fmu", help=".fmu file")
+    info.add_argument("--causality", nargs="+", choices=("parameter", "input", "output"), help="only these variables")
+    info.set_defaults(func=_info)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (QuadloadError, OSError, ValueError) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
