@@ -31,6 +31,7 @@ class Block:
         self._causality = {v.name: v.causality for v in self.interface.variables}
         self.initialized = False
         self._stale = False
+        self.warnings: list[str] = []   # drained by the host after each call (FMI log, or the master)
 
     # -- values -----------------------------------------------------------------
     def set(self, name: str, value) -> None:
@@ -62,6 +63,14 @@ class Block:
             if not math.isfinite(x):
                 raise ParameterError(n, f"must be a finite number, got {x}")
             out.append(x)
+        return out
+
+    def warn(self, text: str) -> None:
+        """Something the user should know that does not stop the run (e.g. a cable in compression)."""
+        self.warnings.append(text)
+
+    def drain_warnings(self) -> list[str]:
+        out, self.warnings = self.warnings, []
         return out
 
     # -- life cycle ---------------------------------------------------------------

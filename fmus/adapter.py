@@ -140,6 +140,8 @@ class BlockSlave(Fmi2Slave):
             return False
         try:
             self.block.step(current_time, step_size)
+            for text in self.block.drain_warnings():
+                self.log(_printf_safe(text), Fmi2Status.warning)
             return True
         except Exception as e:
             self.failed = self.block.initialized  # else nothing ran (a calling-sequence error)

@@ -40,3 +40,34 @@ def test_tension_only_damper_never_pushes():
     p = PlantParams.paper(k=1e3, c=20.0, tension_only=True)
     T_min, _, slack = tensions_and_energy(p)
     assert slack and T_min >= 0.0
+
+
+def test_bilateral_cable_in_compression_warns_with_cable_and_time():
+    from components.plant.block import ElasticPlant
+    b = ElasticPlant()
+    b.set("init.load.x[3]", 2.0)
+    b.set("cable.k", 1e3)
+    b.set("init.cable[3].l", 0.98)          # 2 cm short: it pushes from the start
+    b.initialize(0.0)
+    warnings = b.drain_warnings()
+    assert len(warnings) == 1 and "cable 3 in compression" in warnings[0] and "t = 0 s" in warnings[0]
+    later = []
+    for i in range(5):
+        b.step(i * 1e-3, 1e-3)
+        later += b.drain_warnings()
+        assert b.get("cable[3].tension") < 0
+    # cable 3 pushes throughout, warned once per episode; its push compresses neighbours 1 and 4
+    assert not any("cable 3" in w for w in later)
+    assert all("in compression" in w and "at t = 0.001 s" in w for w in later)
+
+
+def test_rotation_drifting_off_so3_stops_the_run():
+    import pytest
+    from components.errors import NumericalError
+    from components.plant.block import ElasticPlant
+    b = ElasticPlant()
+    b.set("init.load.x[3]", 2.0)
+    b.initialize(0.0)
+    b.integrator.R[2] *= 1 + 2e-6            # quadrotor 2's attitude, scaled off SO(3)
+    with pytest.raises(NumericalError, match=r"quad\[2\]\.R left its manifold .* at t = 0.001 s"):
+        b.step(0.0, 1e-3)

@@ -5,6 +5,7 @@ import numpy as np
 
 from ..block import Block
 from ..errors import NumericalError, ParameterError
+from ..manifold import orthonormality_error
 from ..interface import mat, vec
 from .cartesian import CartesianIntegrator
 from .coordinates import CoordinateIntegrator
@@ -14,6 +15,9 @@ from .params import PlantParams
 from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
 
 
+MANIFOLD_TOL = 1e-6
+
+
 class _PlantBlock(Block):
     reduced = False
 
@@ -21,6 +25,7 @@ class _PlantBlock(Block):
         self.n = n
         self.interface = plant_interface(n, self.reduced)
         super().__init__()
+        self._compressed = np.zeros(n, bool)
         j = range(1, n + 1)
         self._in_f = [f"quad[{k}].f" for k in j]
         self._in_M = [vec(f"quad[{k}].M") for k in j]
@@ -73,6 +78,7 @@ class _PlantBlock(Block):
 
     # -- life cycle ---------------------------------------------------------------------------
     def setup(self, start_time: float) -> None:
+        self._compressed = np.zeros(self.n, bool)
         self.p = self.params()
         self.integrator = self.make_integrator(self.p)
         self.load_state(self.initial_state(self.p))
@@ -102,6 +108,8 @@ class _PlantBlock(Block):
         u = u if u is not None else self.inputs(t)
         b, (q, omega, l, dl) = self.bodies_and_cables()
         a, dOm, T = self.integrator.accelerations(u)
+        self.check_manifold(t, b, q)
+        self.note_compression(t, T)
         kin = kinetic_energy(p, b)
         pot = float(p.g * (p.m_L * b.x_L[2] + p.m_Q * np.sum(b.x_Q[:, 2]))) + elastic_energy(p, l)
         parts = [b.x_L, b.v_L, b.R_L.ravel(), b.Omega_L, a, dOm]
@@ -113,6 +121,25 @@ class _PlantBlock(Block):
             raise NumericalError(f"{self.interface.model_name}: state became non-finite at t = {t:.6g} s "
                                  f"({', '.join(bad[:4])}{'...' if len(bad) > 4 else ''})")
         self.values.update(zip(self._out_names, out.tolist()))
+
+    def check_manifold(self, t, b, q) -> None:
+        """Stop when a rotation or a cable direction has drifted off SO(3) / S^2."""
+        worst = {"load.R": orthonormality_error(b.R_L)}
+        for j in range(self.n):
+            worst[f"quad[{j + 1}].R"] = orthonormality_error(b.R_Q[j])
+            worst[f"cable[{j + 1}].q"] = abs(float(np.linalg.norm(q[j])) - 1.0)
+        name, err = max(worst.items(), key=lambda kv: kv[1])
+        if not err <= MANIFOLD_TOL:
+            raise NumericalError(f"{self.interface.model_name}: {name} left its manifold by {err:.3g} "
+                                 f"(> {MANIFOLD_TOL}) at t = {t:.6g} s")
+
+    def note_compression(self, t, T) -> None:
+        """A bilateral cable pushing is unphysical: warn once each time a cable enters compression."""
+        pushing = T < 0
+        for j in np.flatnonzero(pushing & ~self._compressed):
+            self.warn(f"{self.interface.model_name}: cable {j + 1} in compression (tension {T[j]:.4g} N) "
+                      f"at t = {t:.6g} s; a real cable would go slack (cable.tension_only = true)")
+        self._compressed = pushing
 
     def hidden_state(self):
         return self.integrator.hidden()
