@@ -2,7 +2,8 @@
 
 A block owns a flat table of values keyed by interface name. Parameters and inputs
 are written into it; `initialize` validates parameters and builds the model;
-`do_step` advances from t to t + h and refreshes the outputs in the table. A block with direct
+`do_step` advances from t to t + h and refreshes the outputs in the table (from the inputs
+present at the call). A block with direct
 feedthrough (outputs depend on inputs at the same instant: the controllers) also implements
 `evaluate`, which `get` calls when an input changed since the outputs were last computed, so a
 Gauss-Seidel master sees y(t) = g(x(t), u(t)) without stepping.
@@ -83,6 +84,7 @@ class Block:
         if not self.initialized:
             raise CallingSequenceError(f"{self.interface.model_name}: do_step before initialisation")
         self.do_step(t, h)
+        self._stale = False     # do_step leaves the outputs consistent with the present inputs
 
     # -- to implement -------------------------------------------------------------
     def setup(self, start_time: float) -> None:

@@ -13,6 +13,10 @@ FMUS: dict[str, tuple[str, dict]] = {
     "ToyFaulty": ("components.toys:Faulty", {}),
     "Plant": ("components.plant.block:ElasticPlant", {"n": 4}),
     "PlantReduced": ("components.plant.block:ReducedPlant", {"n": 4}),
+    "Reference": ("components.control.reference:Reference", {}),
+    "LoadController": ("components.control.load_block:LoadController", {"n": 4}),
+    "AttitudeController": ("components.control.attitude:AttitudeController", {}),
+    "Disturbance": ("components.control.disturbance:Disturbance", {}),
 }
 
 

@@ -32,11 +32,17 @@ TOP = {
     "indexed_names": "table local-name pattern -> global-name template", "instances": "table of instances",
     "connections": "table 'target.input' = 'source.output'", "overrides": "array of override tables",
     "record": "table with variables and interval",
+    "metrics": "table of error signals to score (see METRICS)",
 }
 INSTANCE = {"model": "model identifier", "step": "seconds", "index": "integer >= 1 (indexed instance)",
             "parameters": "table name -> value", "inputs": "table name -> start value"}
 OVERRIDE = {"variable": "'instance.input' (patterns allowed)", "value": "number or boolean",
             "start_time": "seconds (default: start)", "stop_time": "seconds (default: never)"}
+METRICS = {"signals": "list of recorded 'instance.variable' names (no patterns) whose error is scored",
+           "labels": "list of names for the signals, as long as signals (default: the signals)",
+           "reference_mse": "list of numbers to print beside the MSE, as long as signals (e.g. the paper's)",
+           "reference": "free text: where reference_mse comes from",
+           "transient": "seconds: also score the signals after this time (ultimate bound)"}
 RECORD = {"variables": "list of 'instance.variable' patterns (default: every output)",
           "interval": "seconds (default: the base step)"}
 
@@ -96,6 +102,7 @@ class Scenario:
     overrides: tuple[OverrideSpec, ...]
     record: tuple[str, ...] | None  # None: every output
     record_interval: int
+    metrics: dict  # {} or signals/labels/reference_mse/reference/transient
     data: dict = field(compare=False, repr=False)  # the TOML after --set, for the run summary
 
     def instance(self, name: str) -> InstanceSpec:
@@ -180,7 +187,7 @@ def parse_assignment(text: str) -> tuple[str, object]:
         raise ScenarioError("--set", text, "expected KEY=VALUE, e.g. stop_time=2 or plant.cable.k=1e5")
     try:
         return key, tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
+    except ValueError:  # TOMLDecodeError, or an integer of more than 4300 digits
         return key, raw.strip()
 
 
@@ -277,6 +284,26 @@ def _overrides(top: _Table, start: int) -> list[OverrideSpec]:
     return out
 
 
+def _metrics(top: _Table) -> dict:
+    if "metrics" not in top.data:
+        return {}
+    t = top.table("metrics", METRICS)
+    signals = t.get("signals", (list,), required=True)
+    if not signals or not all(isinstance(x, str) and "*" not in x and "." in x for x in signals):
+        raise t.error("signals", "must be a non-empty list of recorded names like 'ctrl.ctrl.e_x[1]'")
+    out = {"signals": list(signals), "labels": list(t.get("labels", (list,), signals)),
+           "reference_mse": t.get("reference_mse", (list,)), "reference": t.get("reference", (str,), ""),
+           "transient": None}
+    if len(out["labels"]) != len(signals):
+        raise t.error("labels", f"must have {len(signals)} entries, one per signal")
+    ref = out["reference_mse"]
+    if ref is not None and (len(ref) != len(signals) or not all(isinstance(x, (int, float)) for x in ref)):
+        raise t.error("reference_mse", f"must be {len(signals)} numbers, one per signal")
+    if "transient" in t.data:
+        out["transient"] = timebase.to_seconds(t.seconds("transient"))
+    return out
+
+
 def _gcd(values) -> int:
     return math.gcd(*values)
 
@@ -291,7 +318,7 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
         raise ScenarioError(file, "", "no such scenario file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ScenarioError(file, "", f"cannot read: {e}") from None
-    except tomllib.TOMLDecodeError as e:
+    except ValueError as e:  # TOMLDecodeError, or an integer of more than 4300 digits
         raise ScenarioError(file, "", f"not valid TOML: {e}") from None
     cli: dict = {}
     cli_keys = _apply_cli(data, assignments, cli)
@@ -319,6 +346,8 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
     if interval % base:
         raise record.error("interval", f"must be a whole multiple of the base step ({timebase.to_seconds(base)} s)")
 
+    metrics = _metrics(top)
+
     fmus = top.table("fmus")
     files = {}
     for model, f in fmus.data.items():
@@ -341,4 +370,4 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
         fmu_files=files, fmu_dir=Path(fmu_dir).resolve(), auto_connect=top.get("auto_connect", (bool,), True),
         indexed_names=tuple(names), instances=tuple(instances), connections=tuple(_connections(top)),
         overrides=tuple(_overrides(top, start)), record=None if variables is None else tuple(variables),
-        record_interval=interval, data=data)
+        record_interval=interval, metrics=metrics, data=data)

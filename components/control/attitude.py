@@ -22,7 +22,7 @@ from ..manifold import E3, cross, hat, normalize, vee
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
 
-PARALLEL_TOL = 1e-6    # |b3 x b1| below this: the heading b1 gives no direction, keep the last one
+PARALLEL_TOL = 1e-6    # |b3 x b1| below this: the heading gives no b2 (see desired_attitude)
 
 
 def log_so3(R: np.ndarray) -> np.ndarray:
@@ -35,10 +35,12 @@ def log_so3(R: np.ndarray) -> np.ndarray:
 
 
 def desired_attitude(b3: np.ndarray, b1: np.ndarray, fallback_b1: np.ndarray) -> np.ndarray:
-    """[b2 x b3, b2, b3] with b2 = b3 x b1 normalized; b1 along b3 falls back to fallback_b1."""
-    b2 = cross(b3, b1)
-    if np.linalg.norm(b2) < PARALLEL_TOL:
-        b2 = cross(b3, fallback_b1)
+    """[b2 x b3, b2, b3] with b2 = b3 x b1 normalized. A heading along b3 gives no b2: then
+    fallback_b1 is used, and if that is along b3 too, the coordinate axis least aligned with b3."""
+    for heading in (b1, fallback_b1, np.eye(3)[np.argmin(np.abs(b3))]):
+        b2 = cross(b3, heading)
+        if np.linalg.norm(b2) >= PARALLEL_TOL:
+            break
     b2 = normalize(b2)
     return np.column_stack([cross(b2, b3), b2, b3])
 
@@ -70,12 +72,11 @@ class AttitudeParams:
 
 
 class AttitudeLaw:
-    """The moment law plus the differentiator; `memory` is everything it remembers."""
+    """The moment law plus the differentiator; the memory dict is everything it remembers."""
 
     def __init__(self, a: AttitudeParams):
         self.a = a
         self.b1 = normalize(np.asarray(a.b1, dtype=float))
-        self.fallback = normalize(cross(E3, self.b1)) if np.linalg.norm(cross(E3, self.b1)) > PARALLEL_TOL else E3
 
     @staticmethod
     def initial_memory() -> dict:
@@ -86,7 +87,7 @@ class AttitudeLaw:
         a = self.a
         nu = np.linalg.norm(u)
         b3 = u / nu if nu > a.u_min else mem["b3"]
-        fallback = mem["R_d"][:, 0] if mem["R_d"] is not None else self.fallback
+        fallback = mem["R_d"][:, 0] if mem["R_d"] is not None else self.b1
         R_d = desired_attitude(b3, self.b1, fallback)
         new = dict(t=t, R_d=R_d, Omega_d=mem["Omega_d"], dOmega_d=mem["dOmega_d"], samples=mem["samples"] + 1, b3=b3)
         if mem["R_d"] is None or not t > mem["t"]:
@@ -154,10 +155,10 @@ def attitude_interface() -> Interface:
 
 
 class AttitudeController(Block):
-    """Direct feedthrough: setup and each do_step(t, h) act on the inputs present at time t.
-
-    Evaluating twice at one time (setup then the first step, or a retried step) replaces that
-    sample instead of differentiating over a zero interval.
+    """Direct feedthrough. `evaluate` samples u at the block's clock: start_time after setup,
+    t + h after do_step(t, h) (a Gauss-Seidel master gives it the inputs of t + h). A second sample
+    at the same clock (setup then `get`, a step then `get`, a retried step) replaces the first
+    instead of differentiating over a zero interval.
     """
 
     interface = attitude_interface()
@@ -171,13 +172,15 @@ class AttitudeController(Block):
     def setup(self, start_time: float) -> None:
         self._law = AttitudeLaw(self.params())
         self._before = self._mem = AttitudeLaw.initial_memory()
-        self.evaluate(start_time)
+        self._clock = float(start_time)
+        self.evaluate()
 
     def do_step(self, t: float, h: float) -> None:
-        self.evaluate(t)
+        self._clock = t + h
+        self.evaluate()
 
-    def evaluate(self, t: float) -> None:
-        v = self.values
+    def evaluate(self) -> None:
+        v, t = self.values, self._clock
         u = np.array([v[k] for k in vec("u")], dtype=float)
         R = np.array([v[k] for k in mat("quad.R")], dtype=float).reshape(3, 3)
         Om = np.array([v[k] for k in vec("quad.Omega")], dtype=float)
@@ -192,9 +195,9 @@ class AttitudeController(Block):
             v.update(zip(vec("quad.M" if name == "M" else name), out[name].tolist()))
 
     def hidden_state(self):
-        return {"before": self._before, "mem": self._mem} if self.initialized else None
+        return {"before": self._before, "mem": self._mem, "clock": self._clock} if self.initialized else None
 
     def restore_hidden_state(self, hidden) -> None:
         if hidden is not None:
             self._law = AttitudeLaw(self.params())
-            self._before, self._mem = hidden["before"], hidden["mem"]
+            self._before, self._mem, self._clock = hidden["before"], hidden["mem"], hidden["clock"]

@@ -1,13 +1,13 @@
 """External disturbance on the load (the Disturbance block): dist.F (inertial) and dist.M (load frame).
 
-The paper's Section VI adds Delta x_L to the translational equation m_eff (dv_L + g e3) = ... and
+The paper's disturbance subsection (sec_dist) adds Delta x_L to the translational equation m_eff (dv_L + g e3) = ... and
 Delta R_L to the load's rotational equation J_eff dOmega_L + ... = ..., which is a force on the load
 in the inertial frame and a moment on the load in its body frame: exactly the plant's dist.F and
 dist.M (components/plant: F_d enters the load's momentum, M_d its body angular momentum).
 
 Profiles (parameter `profile`):
 - "none":     zero;
-- "paper":    Section VII, F = [0.5 sin(0.43t), 0.5 cos(0.21t), 0.2 sin(0.75t) - exp(-t)] N,
+- "paper":    Numerical Validation, F = [0.5 sin(0.43t), 0.5 cos(0.21t), 0.2 sin(0.75t) - exp(-t)] N,
               M = [0.2 + 0.45 sin(3t), 0.3 - 0.65 cos(1.4t), 0.05 sin(2.1t)] N m (SI units assumed);
 - "constant": const.F, const.M;
 - "table":    a CSV file (`table.file`) with a header naming the columns time, F1, F2, F3, M1, M2,

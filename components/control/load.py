@@ -1,4 +1,4 @@
-"""The load position/attitude controller of Section V: thrust vectors u_j for the reduced model.
+"""The load position/attitude controller of the paper's control-design section (sec5): thrust vectors u_j for the reduced model.
 
 Per cable j (q_j from quadrotor j to its attachment point, mu_j the force of cable j on the load):
   F~ = m_L (-k_x e_x - k_v e_v + dv_d + g e3)                                        (cont2)
@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..manifold import E3, cross
 from ..plant.params import PlantParams, allocation_matrix
-from .taylor import Taylor, concat, dot, hat, lift, norm, vee
+from .taylor import Taylor, concat, dot, hat, lift, norm, rotation_series, vee
 from .taylor import cross as tcross
 
 GAIN_NAMES = ("k_x", "k_v", "k_R", "k_Omega", "k_q", "k_omega")
@@ -124,9 +124,8 @@ class LoadLaw:
         mu = q * np.sum(q * mu_d.value, axis=1)[:, None]
         if self.accel_source == "measured":
             dv, dOm = s.a, s.dOmega
-        else:
-            dv, dOm = (c.value for c in self.accelerations(mu_d.truncate(0), Taylor([q]), Taylor([s.R]),
-                                                          Taylor([s.Omega])))
+        else:                                            # the flow's first-order terms
+            dv, dOm = out["z"][1].c[1], out["z"][3].c[1]
         # a_j = dv + g e3 + R hat(Om)^2 r_j - R hat(r_j) dOm, rows j
         a_j = dv + p.g * E3 + (cross(s.Omega, cross(s.Omega, p.r)) + cross(dOm, p.r)) @ s.R.T
         qa = np.sum(q * a_j, axis=1)[:, None]
@@ -141,6 +140,16 @@ class LoadLaw:
         vals = {name: out[name].value for name in ("F", "M", "e_x", "e_v", "e_R", "e_Omega")}
         return dict(vals, u=u_par + u_perp, mu_d=mu_d.value, mu=mu, q_d=qd, w_d=w_d, dw_d=dw_d,
                     e_q=e_q, e_omega=e_w, a=dv, dOmega=dOm)
+
+
+def reference_series(d: dict, order: int = 2) -> dict:
+    """The law's reference input: series of x_d, v_d, dv_d, R_d, Omega_d, dOmega_d from the
+    Reference's outputs {'x', 'v', 'a', 'j', 's', 'R', 'Omega', 'dOmega', 'ddOmega', 'dddOmega'}."""
+    X = Taylor.from_derivs([d[k] for k in ("x", "v", "a", "j", "s")])
+    Om = Taylor.from_derivs([d[k] for k in ("Omega", "dOmega", "ddOmega", "dddOmega")])
+    V = X.d()
+    return dict(x=X.truncate(order), v=V.truncate(order), a=V.d().truncate(order), Omega=Om.truncate(order),
+                dOmega=Om.d().truncate(order), R=rotation_series(np.asarray(d["R"], dtype=float), Om, order))
 
 
 def desired_directions(mu_d: Taylor, q: np.ndarray) -> Taylor:

@@ -1,7 +1,7 @@
 """The LoadController block: plant and reference signals in, thrust vectors u_j out.
 
-Direct feedthrough and no memory: setup and every do_step(t, h) evaluate the law on the inputs
-present at that call, so the outputs belong to time t (the master holds them over [t, t + h]).
+Direct feedthrough and no memory: `evaluate` (called by setup, by every do_step and by `get` after
+an input changed) applies the law to the inputs present, whatever time they belong to.
 """
 from __future__ import annotations
 
@@ -14,9 +14,8 @@ from ..errors import NumericalError, ParameterError
 from ..interface import Interface, Variable, mat, variables, vec
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
-from .load import ACCEL_SOURCES, GAIN_NAMES, LoadGains, LoadLaw, LoadState
+from .load import GAIN_NAMES, LoadGains, LoadLaw, LoadState, reference_series
 from .reference import POS_NAMES, RATE_NAMES, reference_outputs
-from .taylor import Taylor, rotation_series
 
 GAIN_DOC = {
     "k_x": ("1/s2", "load position gain (paper: 600)"),
@@ -68,7 +67,7 @@ def load_interface(n: int = 4) -> Interface:
     for name, shape, unit, what in OUTPUTS:
         outputs += variables(_names(name, shape, n), "output", [0.0] * (3 * n if shape == "n" else 3), unit, what)
     return Interface(model_name="LoadController",
-                     description=f"Geometric load position/attitude controller of Section V for {n} quadrotors.",
+                     description=f"Geometric load position/attitude controller (the paper's sec5) for {n} quadrotors.",
                      variables=tuple(params + inputs + outputs), feedthrough=True, default_step=1e-3)
 
 
@@ -95,10 +94,10 @@ class LoadController(Block):
 
     def setup(self, start_time: float) -> None:
         self._law = self.law()
-        self.evaluate(start_time)
+        self.evaluate()
 
     def do_step(self, t: float, h: float) -> None:
-        self.evaluate(t)
+        self.evaluate()
 
     def _vec(self, names) -> np.ndarray:
         return np.array([self.values[k] for k in names], dtype=float)
@@ -107,20 +106,17 @@ class LoadController(Block):
         s = LoadState(self._vec(vec("load.x")), self._vec(vec("load.v")), self._vec(mat("load.R")).reshape(3, 3),
                       self._vec(vec("load.Omega")), np.array([self._vec(x) for x in self._q]),
                       np.array([self._vec(x) for x in self._w]), self._vec(vec("load.a")), self._vec(vec("load.dOmega")))
-        X = Taylor.from_derivs([self._vec(vec(f"ref.{k}")) for k in POS_NAMES])
-        Om = Taylor.from_derivs([self._vec(vec(f"ref.{k}")) for k in RATE_NAMES])
-        V = X.d()
-        ref = dict(x=X.truncate(2), v=V.truncate(2), a=V.d().truncate(2), Omega=Om.truncate(2),
-                   dOmega=Om.d().truncate(2), R=rotation_series(self._vec(mat("ref.R")).reshape(3, 3), Om, 2))
-        return s, ref
+        d = {k: self._vec(vec(f"ref.{k}")) for k in POS_NAMES + RATE_NAMES}
+        d["R"] = self._vec(mat("ref.R")).reshape(3, 3)
+        return s, reference_series(d)
 
-    def evaluate(self, t: float) -> None:
+    def evaluate(self) -> None:
         s, ref = self.inputs()
         out = self._law(s, ref)
         for name, names in self._out:
             x = np.ravel(out[name])
             if not np.all(np.isfinite(x)):
-                raise NumericalError(f"LoadController: ctrl.{name} is not finite at t = {t:.6g} s; check the inputs "
+                raise NumericalError(f"LoadController: ctrl.{name} is not finite; check the inputs "
                                      "(cable directions must be unit vectors, load.R a rotation)")
             self.values.update(zip(names, x.tolist()))
 

@@ -5,7 +5,7 @@ Omega_d = psi' e3 up to the third derivative: the load controller differentiates
 cable directions twice, which needs x_d to fourth order and Omega_d to third.
 
 Trajectories (parameter `trajectory`):
-- "paper":  x_d = [1.2 sin(0.4 pi t), 4.2 cos(0.2 pi t), 5.0] (Section VII);
+- "paper":  x_d = [1.2 sin(0.4 pi t), 4.2 cos(0.2 pi t), 5.0] (Numerical Validation);
 - "hover":  x_d = center (set-point);
 - "line":   x_d = center + speed * t * direction / |direction|;
 - "circle": x_d = center + radius [cos(w t), sin(w t), 0], w = speed / radius.
@@ -16,6 +16,9 @@ Smooth start (`ramp_time` T > 0): the path is run on a warped clock x_d(t) = pat
 phi' = s(t/T), s(x) = 35x^4 - 84x^5 + 70x^6 - 20x^7 rising from 0 to 1 with its first three
 derivatives zero at both ends. So x_d starts at rest (v, a, jerk, snap = 0) at t = 0, reaches
 full speed at t = T with every derivative continuous, and lags the unwarped path by T/2 after.
+With `ramp_from_point`, x_d also starts at `ramp_from` (e.g. the load's initial position): the
+offset (ramp_from - path(0)) fades out as 1 - S(t/T), S(x) = 126x^5 - 420x^6 + 540x^7 - 315x^8 + 70x^9
+(first four derivatives zero at both ends), so the desired snap stays continuous.
 """
 from __future__ import annotations
 
@@ -34,6 +37,7 @@ TRAJECTORIES = ("paper", "hover", "line", "circle")
 HEADINGS = ("auto", "tangent", "fixed")
 ORDER = 4                                   # x_d up to snap, psi up to its fourth derivative
 _PHI = (0.0, 0.0, 0.0, 0.0, 0.0, 7.0, -14.0, 10.0, -2.5)   # integral of the smoothstep s(x)
+_FADE = (1.0, 0.0, 0.0, 0.0, 0.0, -126.0, 420.0, -540.0, 315.0, -70.0)   # 1 - S(x)
 POS_NAMES = ("x", "v", "a", "j", "s")
 RATE_NAMES = ("Omega", "dOmega", "ddOmega", "dddOmega")
 
@@ -50,6 +54,13 @@ def warped_time(t: float, ramp: float, order: int = ORDER) -> Taylor:
     return polyval(_PHI, tau * (1.0 / ramp)) * ramp
 
 
+def fade(t: float, ramp: float, order: int = ORDER) -> Taylor:
+    """1 - S(t / ramp): 1 before the ramp, 0 after it."""
+    if t <= 0.0 or t >= ramp:
+        return lift(1.0 if t <= 0.0 else 0.0, order)
+    return polyval(_FADE, Taylor.time(t, order) * (1.0 / ramp))
+
+
 @dataclass(frozen=True)
 class Trajectory:
     kind: str = "paper"
@@ -60,6 +71,7 @@ class Trajectory:
     ramp_time: float = 0.0
     heading: str = "auto"
     yaw: float = 0.0
+    ramp_from: tuple | None = None      # start point of the smooth start (None: the path's own)
 
     def __post_init__(self):
         if self.kind not in TRAJECTORIES:
@@ -110,6 +122,9 @@ class Trajectory:
     def evaluate(self, t: float) -> dict[str, np.ndarray]:
         """{'x', 'v', 'a', 'j', 's', 'R', 'Omega', 'dOmega', 'ddOmega', 'dddOmega'} at time t."""
         pos, tangent = self.path(warped_time(t, self.ramp_time))
+        if self.ramp_from is not None and self.ramp_time > 0.0:
+            offset = np.asarray(self.ramp_from, dtype=float) - self.path(lift(0.0, 0))[0].value
+            pos = pos + fade(t, self.ramp_time).map(lambda c: c * offset)
         out = dict(zip(POS_NAMES, pos.derivs()))
         if self.heading == "fixed" or (self.heading == "auto" and not self.has_tangent):
             psi = [self.yaw] + [0.0] * ORDER
@@ -149,6 +164,9 @@ def _interface() -> Interface:
         Variable("radius", "parameter", d.radius, "m", "radius of the circle"),
         Variable("speed", "parameter", d.speed, "m/s", "speed along the line or circle (sign: direction)"),
         Variable("ramp_time", "parameter", d.ramp_time, "s", "smooth start from rest over this time (0: none)"),
+        Variable("ramp_from_point", "parameter", False, "", "smooth start from ramp_from instead of the path's start",
+                 "Boolean"),
+        *variables(vec("ramp_from"), "parameter", [0.0, 0.0, 0.0], "m", "start point of the smooth start"),
         Variable("heading", "parameter", d.heading, "", f"one of {', '.join(HEADINGS)}", "String"),
         Variable("yaw", "parameter", d.yaw, "rad", "fixed heading, or offset to the tangent heading"),
     ]
@@ -169,7 +187,8 @@ class Reference(Block):
         c = self.param_vector(vec("center"))
         d = self.param_vector(vec("direction"))
         radius, speed, ramp, yaw = self.param_vector(["radius", "speed", "ramp_time", "yaw"])
-        return Trajectory(v["trajectory"], tuple(c), tuple(d), radius, speed, ramp, v["heading"], yaw)
+        start = tuple(self.param_vector(vec("ramp_from"))) if v["ramp_from_point"] else None
+        return Trajectory(v["trajectory"], tuple(c), tuple(d), radius, speed, ramp, v["heading"], yaw, start)
 
     def setup(self, start_time: float) -> None:
         self.traj = self.trajectory()

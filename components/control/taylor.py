@@ -10,7 +10,6 @@ along anti-diagonals (one matrix product), because the controller evaluates hund
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
@@ -19,14 +18,22 @@ from ..manifold import hat as _hat
 from ..manifold import vee as _vee
 
 
-@lru_cache(maxsize=None)
-def _antidiagonals(n: int) -> np.ndarray:
+def _antidiagonal_sums(n: int) -> np.ndarray:
     """S[k, i n + j] = 1 if i + j == k: sums the pair products into Cauchy coefficients."""
     S = np.zeros((n, n, n))
     for i in range(n):
         for j in range(n - i):
             S[i + j, i, j] = 1.0
-    return S.reshape(n, n * n)
+    S = S.reshape(n, n * n)
+    S.setflags(write=False)
+    return S
+
+
+_SUMS = tuple(_antidiagonal_sums(n) for n in range(1, 8))   # read-only: no module-level mutable state
+
+
+def _antidiagonals(n: int) -> np.ndarray:
+    return _SUMS[n - 1] if n <= len(_SUMS) else _antidiagonal_sums(n)
 
 
 def _matmul(a: np.ndarray, b: np.ndarray, da: int, db: int) -> np.ndarray:
