@@ -12,6 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 TOYS = ("ToyIntegrator", "ToyGain", "ToyFaulty")
 PLANTS = ("Plant", "PlantReduced")
+CONTROLLERS = ("Reference", "LoadController", "AttitudeController", "Disturbance")
 
 
 def build_fmus(out: Path, names) -> dict[str, Path]:
@@ -34,6 +35,11 @@ def toy_fmus(fmu_dir) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def plant_fmus(fmu_dir) -> dict[str, Path]:
     return build_fmus(fmu_dir, PLANTS)
+
+
+@pytest.fixture(scope="session")
+def controller_fmus(fmu_dir) -> dict[str, Path]:
+    return build_fmus(fmu_dir, CONTROLLERS)
 
 
 class Instance:
