@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Installs everything, builds every FMU into build/fmus and runs the main job.
+# Installs everything, builds every FMU into build/fmus, and runs the main job: the paper's
+# nominal scenario end to end through the FMUs, printing its MSE per axis beside the paper's.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/python -m fmus.build --out build/fmus
-.venv/bin/python -m orchestrator.demo --fmus build/fmus --out results/demo
+.venv/bin/quadload run scenarios/paper_nominal.toml --out results/paper_nominal
