@@ -22,6 +22,8 @@ SHORT = {"plant_hover": ["stop_time=0.1"]}
 @pytest.mark.parametrize("name, settings", [
     ("toy_loop", []), ("toy_loop", ["coupling=jacobi"]), ("toy_multirate", ["extrapolation=linear"]),
     ("toy_multirate", ["coupling=gauss-seidel"]), ("plant_hover", SHORT["plant_hover"] + ["record.interval=0.001"]),
+    ("paper_nominal", ["stop_time=0.1", "record.interval=0.002"]), ("paper_disturbed", ["stop_time=0.1"]),
+    ("multirate_default", ["stop_time=0.1"]),
 ])
 def test_fmu_and_direct_backends_write_the_same_bytes(tmp_path, registered_fmus, name, settings):
     files = []
@@ -30,8 +32,9 @@ def test_fmu_and_direct_backends_write_the_same_bytes(tmp_path, registered_fmus,
         assert r.status == "ok", r.error
         files.append(r.csv.read_bytes())
     assert files[0] == files[1] and files[0].count(b"\n") > 10
-    again = run_scenario(SCENARIOS / f"{name}.toml", tmp_path / "again", settings, "fmu", registered_fmus)
-    assert again.csv.read_bytes() == files[0]  # deterministic
+    for backend in ("fmu", "direct"):  # deterministic: run again, the same bytes (tests/test_reliability_determinism.py)
+        again = run_scenario(SCENARIOS / f"{name}.toml", tmp_path / f"again_{backend}", settings, backend, registered_fmus)
+        assert again.csv.read_bytes() == files[0]
 
 
 def test_results_are_readable_and_described(tmp_path, registered_fmus):
