@@ -13,11 +13,14 @@ also works around the wrapper's reference-count bug (see `BlockSlave._fail`).
 """
 from __future__ import annotations
 
+import copy
 import ctypes
 import functools
 import json
+import math
 import types
 import uuid
+from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
 import numpy as np
@@ -45,6 +48,12 @@ UNITS = types.MappingProxyType({
     "N.s/m": {"kg": 1, "s": -1},
     "J": {"kg": 1, "m": 2, "s": -2},
     "W": {"kg": 1, "m": 2, "s": -3},
+    "1/s2": {"s": -2},
+    "N.m.s": {"kg": 1, "m": 2, "s": -1},
+    "m/s3": {"m": 1, "s": -3},
+    "m/s4": {"m": 1, "s": -4},
+    "rad/s3": {"rad": 1, "s": -3},
+    "rad/s4": {"rad": 1, "s": -4},
 })
 
 _SCALAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
@@ -90,8 +99,12 @@ class BlockSlave(Fmi2Slave):
         self.vars = _VariableTable(self.modelName)
         self.start_time = 0.0
         self.failed = False
+        self.initializing = False  # in Initialization Mode
+        self._initial = None  # then: the block as exitInitializationMode would make it (None: not yet)
         for v in iface.variables:
             self.register_variable(self._scalar(v), nested=False)
+        for name, value in own_start_values(self.resources).items():
+            self.block.set(name, value)
 
     def _scalar(self, v):
         if v.causality == "parameter":
@@ -99,10 +112,25 @@ class BlockSlave(Fmi2Slave):
         else:
             variability = Fmi2Variability.continuous if v.type == "Real" else Fmi2Variability.discrete
         name = v.name
+        get = self._initial_value if v.causality == "output" else self.block.get
         return _SCALAR[v.type](
             name, causality=_CAUSALITY[v.causality], variability=variability, description=v.description,
-            getter=lambda: self.block.get(name),
-            setter=lambda x: self.block.set(name, x))
+            getter=lambda: get(name), setter=lambda x: self._set(name, x))
+
+    def _set(self, name, x):
+        self._initial = None  # a new value: recompute on the next get in Initialization Mode
+        self.block.set(name, x)
+
+    def _initial_value(self, name):
+        # FMI 2.0 4.2.4: in Initialization Mode an output is calculated from the values set so far.
+        # The block computes only in initialize(), so compute on a copy; masters such as libcosim
+        # read outputs here to propagate initial values through feedthrough instances.
+        if not self.initializing:
+            return self.block.get(name)
+        if self._initial is None:
+            self._initial = copy.deepcopy(self.block)
+            self._initial.initialize(self.start_time)
+        return self._initial.get(name)
 
     # -- errors ----------------------------------------------------------------------------
     def error(self, msg: str):
@@ -130,18 +158,35 @@ class BlockSlave(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)
 
+    def enter_initialization_mode(self):
+        self.initializing = True
+
     @_guarded
     def exit_initialization_mode(self):
+        self.initializing, self._initial = False, None
         self.block.initialize(self.start_time)
+        self._forward_warnings()
+
+    def _forward_warnings(self):
+        for text in self.block.drain_warnings():
+            self.log(_printf_safe(text), Fmi2Status.warning)
+
+    terminated = False  # after fmi2Terminate only getting values and freeing are allowed
+
+    def terminate(self):
+        self.terminated = True
 
     def do_step(self, current_time, step_size):
         if self.failed:
             self.error(f"{self.modelName}: do_step after a failed step; restore a state or reset first")
             return False
+        if self.terminated or not (step_size > 0 and math.isfinite(step_size) and math.isfinite(current_time)):
+            why = "after fmi2Terminate" if self.terminated else "needs a finite time and a finite step size > 0"
+            self.error(f"{self.modelName}: do_step(t={current_time!r}, h={step_size!r}) {why}")
+            return False
         try:
             self.block.step(current_time, step_size)
-            for text in self.block.drain_warnings():
-                self.log(_printf_safe(text), Fmi2Status.warning)
+            self._forward_warnings()
             return True
         except Exception as e:
             self.failed = self.block.initialized  # else nothing ran (a calling-sequence error)
@@ -173,6 +218,19 @@ class BlockSlave(Fmi2Slave):
     # -- modelDescription.xml ----------------------------------------------------------
     def to_xml(self, model_options=None) -> Element:
         return model_description(self.block.interface, self.modelName, str(self.guid), self.log_categories)
+
+
+# A copy of an FMU with other start values (made by orchestrator/export) carries them here too, as
+# {name: value}: hosts need not apply modelDescription start values (FMPy's SSP runner does not).
+START_VALUES = "start_values.json"
+
+
+def own_start_values(resources) -> dict:
+    """The start values in resources/start_values.json; {} if there is none."""
+    try:
+        return json.loads((Path(resources) / START_VALUES).read_text(encoding="utf-8"))
+    except (TypeError, FileNotFoundError):
+        return {}
 
 
 def _printf_safe(msg: str) -> str:

@@ -16,6 +16,9 @@ When a target instance T (step n_T) steps at m, an input fed by source S (step n
                 last two outputs T has received from S, evaluated at m; "hold": the last value.
 Recorded values at t: each instance's outputs at its latest communication point <= t, and the
 inputs it was last given (held over its step, as FMI holds them).
+Warnings the instances report (fmi2Warning log messages, or a block's warn()) are taken after
+initialisation and after every step, kept once each (at most MAX_WARNINGS, the rest counted) and
+passed to `on_warning` as they come.
 """
 from __future__ import annotations
 
@@ -25,6 +28,8 @@ import time as clock
 from .errors import SimulationError
 from .structure import SystemStructure
 from .timebase import to_seconds
+
+MAX_WARNINGS = 100
 
 
 class _Run:
@@ -43,10 +48,16 @@ class _Run:
         self.feeds: list[_Feed] = []
         self.adjust = []
         self.steps, self.wall = 0, 0.0
+        self.guarded, self.feeding = [], {}  # connected Real outputs: slot -> "target.input, ..."
 
     def publish(self, m: int) -> None:
+        values = self.read()
+        for k in self.guarded:  # a NaN or Inf never crosses a connection
+            if not math.isfinite(values[k]):
+                raise SimulationError(self.name, f"output {self.out_names[k]} is {values[k]!r}",
+                                      f"it feeds {self.feeding[k]}")
         self.before, self.before_at = self.outputs, self.outputs_at
-        self.outputs, self.outputs_at = self.read(), m
+        self.outputs, self.outputs_at = values, m
 
 
 class _Feed:
@@ -74,8 +85,10 @@ class _Feed:
 
 
 class Master:
-    def __init__(self, structure: SystemStructure, slaves: dict, observers=(), manipulators=()):
+    def __init__(self, structure: SystemStructure, slaves: dict, observers=(), manipulators=(), on_warning=None):
         sc = structure.scenario
+        self.warnings: list[str] = []  # "instance 'NAME': text", each once, in the order they came
+        self.more_warnings, self._warned, self.on_warning = 0, set(), on_warning
         self.structure, self.observers = structure, list(observers)
         self.base, self.start = sc.base_step, sc.start
         self.total = (sc.stop - sc.start) // sc.base_step  # base steps in the run
@@ -102,6 +115,11 @@ class Master:
             inputs = [v for v in model.names("input") if v in fed or v in mine]
             run = _Run(inst, slaves[inst.name], inst.step // self.base, outputs, inputs)
             run.adjust = [a for a in (m.for_instance(inst.name, inputs) for m in manipulators) if a]
+            for k, v in enumerate(outputs):
+                targets = [f"{c.target}.{c.input}" for c in st.connections if c.source == inst.name and c.output == v]
+                if targets and model[v].type == "Real":
+                    run.guarded.append(k)
+                    run.feeding[k] = ", ".join(targets)
             runs[inst.name] = run
         extrapolate = st.scenario.extrapolation == "linear"
         for target in runs.values():
@@ -166,6 +184,7 @@ class Master:
             run.inputs = self._inputs(run, 0, initial=True)
             self._call(0, run.write, run.inputs)
             self._call(0, run.slave.exit_initialization)
+            self.collect_warnings(run)
             self._call(0, run.publish, 0)
         for run in self.order:  # the initial outputs are the first samples a connection receives
             for feed in run.feeds:
@@ -181,7 +200,8 @@ class Master:
         self._call(m, run.slave.step, self.seconds(m), to_seconds(run.n * self.base))
         run.wall += clock.perf_counter() - began
         run.steps += 1
-        self._call(m, run.publish, m + run.n)
+        self.collect_warnings(run)
+        self._call(m + run.n, run.publish, m + run.n)  # outputs at the step's end
 
     def step(self) -> None:
         """One base step: every instance due at m steps, then a record if one is due."""
@@ -201,6 +221,26 @@ class Master:
     def run(self) -> None:
         while self.m < self.total:
             self.step()
+
+    def terminate(self) -> None:
+        """fmi2Terminate every instance, at the end of a completed run."""
+        for run in self.order:
+            self._call(self.m, run.slave.terminate)
+
+    def collect_warnings(self, *runs: _Run) -> None:
+        """Take what the instances (default: all) warned of; new texts go to `warnings` and on_warning."""
+        for run in runs or self.runs.values():
+            for text in run.slave.warnings():
+                message = f"instance '{run.name}': {text}"
+                if message in self._warned:
+                    continue
+                if len(self.warnings) >= MAX_WARNINGS:
+                    self.more_warnings += 1
+                    continue
+                self._warned.add(message)
+                self.warnings.append(message)
+                if self.on_warning is not None:
+                    self.on_warning(message)
 
     def _record(self, m: int) -> None:
         row = [run.inputs[slot] if not out else

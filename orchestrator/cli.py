@@ -22,15 +22,20 @@ def _run(args) -> int:
     from .run import run_scenario
 
     show = not args.quiet and sys.stderr.isatty()
+
+    def warn(text):  # as they come, once each (the bar, if any, is redrawn below)
+        print(("\r\033[K" if show else "") + f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
+
     result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
-                          observers=[ProgressBar()] if show else [])
-    for w in result.summary.get("warnings", []):
-        print(f"{PROG}: warning: {w}", file=sys.stderr)
+                          observers=[ProgressBar()] if show else [], on_warning=warn)
     if result.status != "ok":
         print(f"{PROG}: run failed: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
         return 1
     m = result.summary["metrics"]
     print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
+    if result.summary.get("scores"):
+        from .scoring import table
+        print(table(result.summary["scores"]))
     return 0
 
 
@@ -55,6 +60,16 @@ def _plot(args) -> int:
     return 0
 
 
+def _export(args) -> int:
+    from .export import export_scenario
+    result = export_scenario(args.scenario, args.out, args.set, args.fmus)
+    for w in result.warnings:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
+    for path in sorted({*result.fmus.values(), result.osp, result.ssp}):
+        print(path)
+    return 0
+
+
 def _info(args) -> int:
     from .info import describe
     if not Path(args.fmu).is_file():
@@ -63,13 +78,14 @@ def _info(args) -> int:
     return 0
 
 
-def _scenario_args(p: argparse.ArgumentParser) -> None:
+def _scenario_args(p: argparse.ArgumentParser, backend: bool = True) -> None:
     p.add_argument("scenario", type=Path, help="scenario file (.toml)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override: INSTANCE.VARIABLE=V (parameter or input start value, e.g. plant.cable.k=1e5) "
                         "or a scenario key (stop_time=2, record.interval=0.01); repeatable")
-    p.add_argument("--backend", choices=BACKENDS, default="fmu",
-                   help="fmu: the FMUs through FMPy (default); direct: the same blocks in process, no FMI")
+    if backend:
+        p.add_argument("--backend", choices=BACKENDS, default="fmu",
+                       help="fmu: the FMUs through FMPy (default); direct: the same blocks in process, no FMI")
     p.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
 
 
@@ -96,6 +112,13 @@ def parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", type=Path, help="PNG file to write")
     plot.add_argument("--variables", nargs="+", metavar="PATTERN", help="only columns matching these, e.g. 'plant.load.x[*]'")
     plot.set_defaults(func=_plot)
+
+    export = sub.add_parser("export", help="write a scenario for other tools (FMUs, OSP, SSP)", description="Write "
+                            "the scenario's FMUs with its start values, OspSystemStructure.xml (libcosim) and "
+                            "<name>.ssp (SSP 1.0) into one folder; see docs/export.md.")
+    _scenario_args(export, backend=False)
+    export.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder to write into")
+    export.set_defaults(func=_export)
 
     info = sub.add_parser("info", help="describe an FMU", description="Print an FMU's model, feedthrough, "
                           "default experiment and variables.")

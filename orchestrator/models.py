@@ -9,6 +9,7 @@ from pathlib import Path
 TYPES = ("Real", "Integer", "Boolean", "String")
 # How a value of each type reaches Python through FMI (fmpy reads a Boolean as a C int: bool() it)
 CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+INT_RANGE = (-2**31, 2**31 - 1)  # fmi2Integer is a C int: FMPy would wrap a larger value silently
 
 
 @dataclass(frozen=True)
@@ -52,10 +53,16 @@ def coerce(type_: str, value, what: str = "value"):
     if type_ == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(f"{what} must be a number (Real), got {value!r}")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise ValueError(f"{what} must be a number (Real) within +-1.8e308, got {value!r}") from None
     if type_ == "Integer":
         if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
             raise ValueError(f"{what} must be a whole number (Integer), got {value!r}")
+        if not INT_RANGE[0] <= value <= INT_RANGE[1]:
+            raise ValueError(f"{what} must be a whole number (Integer) in [{INT_RANGE[0]}, {INT_RANGE[1]}], "
+                             f"got {value!r}")
         return int(value)
     if type_ == "Boolean":
         if not isinstance(value, bool) and value not in (0, 1):

@@ -2,16 +2,11 @@
 
 A pattern's '*'s capture what they matched, so a template can reuse them in order:
 'quad.*' -> 'quad[{index}].*' maps 'quad.R[1,2]' of instance index 3 to 'quad[3].R[1,2]'.
+Each '*' takes the shortest text that lets the rest match (as the regular expression '(.*?)' would),
+found without backtracking: scenario files are untrusted, and a pattern such as '*a*a*a*a*a*a*a*b'
+would make a backtracking matcher take exponential time.
 """
 from __future__ import annotations
-
-import functools
-import re
-
-
-@functools.lru_cache(maxsize=None)
-def compile_pattern(pattern: str) -> re.Pattern:
-    return re.compile("(.*?)".join(re.escape(part) for part in pattern.split("*")) + r"\Z")
 
 
 def is_pattern(text: str) -> bool:
@@ -20,8 +15,34 @@ def is_pattern(text: str) -> bool:
 
 def match(pattern: str, name: str) -> tuple[str, ...] | None:
     """The captured texts if `name` matches `pattern` entirely, else None."""
-    m = compile_pattern(pattern).match(name)
-    return m.groups() if m else None
+    parts = pattern.split("*")
+    first, last, k, n = parts[0], parts[-1], len(parts) - 1, len(name)
+    if k == 0:
+        return () if name == pattern else None
+    if len(first) + len(last) > n or not name.startswith(first) or not name.endswith(last):
+        return None
+    end = n - len(last)  # where the last '*' stops
+    # ok[j][p]: '*' number j (1..k) starting at p can match, with everything after it
+    ok = [None] * (k + 1)
+    ok[k] = [p <= end for p in range(n + 1)]
+    for j in range(k - 1, 0, -1):
+        part, after, row, reach = parts[j], ok[j + 1], [False] * (n + 1), False
+        for p in range(n - len(part), -1, -1):
+            reach = reach or (after[p + len(part)] and name.startswith(part, p))
+            row[p] = reach
+        ok[j] = row
+    pos = len(first)
+    if not ok[1][pos]:
+        return None
+    captures = []
+    for j in range(1, k):  # the shortest text for each '*' in turn that keeps the rest possible
+        part, after, e = parts[j], ok[j + 1], pos
+        while not (name.startswith(part, e) and after[e + len(part)]):
+            e += 1
+        captures.append(name[pos:e])
+        pos = e + len(part)
+    captures.append(name[pos:end])
+    return tuple(captures)
 
 
 def fill(template: str, captures: tuple[str, ...], **fields) -> str:

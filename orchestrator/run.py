@@ -2,20 +2,25 @@
 
 Whatever happens once instances exist, every instance is closed (terminated where FMI allows,
 always freed), the CSV keeps what was recorded and summary.json says ok or failed and why.
+Warnings (of the structure, then of the instances as they run) go to `on_warning` once each and
+into summary.json.
 """
 from __future__ import annotations
 
 import contextlib
 import datetime
+import re
 import time as clock
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import patterns
 from .algorithm import Master
 from .backends import make_backend
 from .errors import SimulationError
 from .manipulators import Overrides
 from .observers import FiniteGuard
+from .scoring import ErrorScores
 from .results import CSV_NAME, CsvRecorder, environment, write_summary
 from .scenario import load_scenario
 from .structure import build_structure
@@ -43,6 +48,23 @@ def _metrics(master: Master | None, structure, recorder: CsvRecorder) -> dict:
                           for r in master.runs.values()}}
 
 
+def _where_set(structure, error: SimulationError) -> str:
+    """For an error about a parameter ("parameter 'attach[j].r': ..."), where the scenario set it."""
+    m = re.search(r"parameter '([^']+)'", error.detail)
+    if not m or error.instance not in structure.order:
+        return ""
+    named = re.compile(re.escape(m[1]).replace(r"\[j\]", r"\[\d+\]") + r"(\[[\d,]+\])?\Z")
+    model = structure.instance(error.instance).model
+    denoted = [v for v in model.names("parameter", "input") if named.match(v)]
+    if not denoted:
+        return ""
+    hits = [s for s in structure.scenario.instance(error.instance).settings
+            if any(v == s.name or patterns.match(s.name, v) is not None for v in denoted)]
+    if not hits:
+        return " [not set by the scenario: the model's default]"
+    return " [set by " + "; ".join(dict.fromkeys(f"{s.where}: {s.key}" for s in hits)) + "]"
+
+
 @contextlib.contextmanager
 def opened(path, assignments=(), backend: str = "fmu", fmu_dir: Path | None = None):
     """(structure, backend) of a scenario file, checked; the backend is closed on leaving."""
@@ -62,7 +84,7 @@ def check_scenario(path, assignments=(), backend: str = "fmu", fmu_dir: Path | N
 
 
 def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "fmu",
-                 fmu_dir: Path | None = None, observers=()) -> RunResult:
+                 fmu_dir: Path | None = None, observers=(), on_warning=None) -> RunResult:
     """Run a scenario file; ScenarioError before anything runs, else a RunResult (ok or failed)."""
     began = clock.monotonic()
     with opened(path, assignments, backend, fmu_dir) as (structure, host):
@@ -77,21 +99,26 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                    "connections": [f"{c.source}.{c.output} -> {c.target}.{c.input}" for c in structure.connections],
                    "files": {"csv": CSV_NAME}}
         write_summary(folder, summary)
-        return _execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(), *observers],
-                        began)
+        for w in structure.warnings:
+            if on_warning is not None:
+                on_warning(w)
+        scores = [ErrorScores(sc.metrics, sc.where())] if sc.metrics else []
+        return _execute(structure, host, folder, summary,
+                        [CsvRecorder(folder / CSV_NAME), FiniteGuard(), *scores, *observers], began, on_warning)
 
 
-def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float) -> RunResult:
+def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float, on_warning=None) -> RunResult:
     slaves, master, status, error = {}, None, "failed", None
     try:
         for inst in structure.instances:
             slaves[inst.name] = host.instantiate(inst.model, inst.name)
-        master = Master(structure, slaves, observers, [Overrides(structure.overrides)])
+        master = Master(structure, slaves, observers, [Overrides(structure.overrides)], on_warning)
         master.initialize()
         master.run()
+        master.terminate()
         status = "ok"
     except SimulationError as e:
-        error = str(e)
+        error = str(e) + _where_set(structure, e)
     except KeyboardInterrupt:
         error = "interrupted"
         raise
@@ -99,11 +126,18 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
         error = f"internal error: {type(e).__name__}: {e}"
         raise
     finally:
+        if master is not None:
+            master.collect_warnings()  # also what was logged during a failed call
+            more = [f"... and {master.more_warnings} more warnings"] if master.more_warnings else []
+            summary["warnings"] = list(structure.warnings) + master.warnings + more
+            if more and on_warning is not None:
+                on_warning(more[0])
         for slave in reversed(list(slaves.values())):
             slave.close()
         for obs in observers:
             obs.finish(status)
         summary.update(status=status, error=error, wall_time=round(clock.monotonic() - began, 3),
-                       metrics=_metrics(master, structure, observers[0]))
+                       metrics=_metrics(master, structure, observers[0]),
+                       scores=next((o.result() for o in observers if isinstance(o, ErrorScores)), {}))
         write_summary(folder, summary)
     return RunResult(status, error, folder, summary)

@@ -120,7 +120,7 @@ class _Table:
         self.data, self.key, self.file, self.cli_keys, self.allowed = data, key, file, cli_keys, allowed
         self.raw = raw or key  # unquoted dotted key, to compare with --set keys
         if not isinstance(data, dict):
-            raise self.error("", f"must be a table, got {data!r}")
+            raise self.error(f"must be a table, got {data!r}")
         unknown = [k for k in data if k not in allowed]
         if unknown:
             close = difflib.get_close_matches(unknown[0], list(allowed), n=1)
@@ -129,7 +129,7 @@ class _Table:
 
     def path(self, *parts: str) -> str:
         """The key as TOML spells it: parts that are not bare keys are quoted ("cable.k")."""
-        shown = [p if BARE_KEY.match(p) else f'"{p}"' for p in parts if p]
+        shown = [p if BARE_KEY.match(p) else f'"{p}"' for p in parts]  # an empty key shows as ""
         return ".".join(([self.key] if self.key else []) + shown)
 
     def origin(self, *parts: str) -> str:

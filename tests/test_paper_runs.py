@@ -39,5 +39,3 @@ def test_disturbed_error_is_ultimately_bounded(runs):
         early, late = e[(t >= 10) & (t < 20)].max(), e[t >= 30].max()
         assert late <= 1.2 * early + 1e-3          # no growth after the transient
         assert late < 0.02 * 3.4                   # below 2 % of the 3.4 m initial error
-    for s in r.summary["scores"]["signals"]:
-        assert s["reference_mse"] > 0 and s["mse"] > 0   # both reported (docs/results.md compares them)

@@ -16,6 +16,9 @@ from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
 
 
 MANIFOLD_TOL = 1e-6
+# Smallest internal sub-step: below it a run would take more than a million sub-steps per simulated
+# second (tens of seconds of wall time each), which looks like a hang; refuse it with the reason.
+MIN_SUBSTEP = 1e-6
 
 
 class _PlantBlock(Block):
@@ -72,8 +75,8 @@ class _PlantBlock(Block):
 
     def _max_step(self) -> float:
         h = float(self.values["integrator.max_step"])
-        if not (h > 0 and np.isfinite(h)):
-            raise ParameterError("integrator.max_step", f"must be a positive finite number of seconds, got {h}")
+        if not (h >= MIN_SUBSTEP and np.isfinite(h)):
+            raise ParameterError("integrator.max_step", f"must be a finite number of seconds >= {MIN_SUBSTEP}, got {h}")
         return h
 
     # -- life cycle ---------------------------------------------------------------------------
@@ -100,16 +103,15 @@ class _PlantBlock(Block):
 
     def do_step(self, t: float, h: float) -> None:
         u = self.inputs(t)
-        self.integrator.step(u, h)
-        self.publish(t + h, u)
+        with np.errstate(over="ignore", invalid="ignore"):  # publish reports a non-finite state, by name
+            self.integrator.step(u, h)
+            self.publish(t + h, u)
 
     def publish(self, t: float, u: Inputs | None = None) -> None:
         p = self.p
         u = u if u is not None else self.inputs(t)
         b, (q, omega, l, dl) = self.bodies_and_cables()
         a, dOm, T = self.integrator.accelerations(u)
-        self.check_manifold(t, b, q)
-        self.note_compression(t, T)
         kin = kinetic_energy(p, b)
         pot = float(p.g * (p.m_L * b.x_L[2] + p.m_Q * np.sum(b.x_Q[:, 2]))) + elastic_energy(p, l)
         parts = [b.x_L, b.v_L, b.R_L.ravel(), b.Omega_L, a, dOm]
@@ -120,6 +122,8 @@ class _PlantBlock(Block):
             bad = [nm for nm, x in zip(self._out_names, out) if not np.isfinite(x)]
             raise NumericalError(f"{self.interface.model_name}: state became non-finite at t = {t:.6g} s "
                                  f"({', '.join(bad[:4])}{'...' if len(bad) > 4 else ''})")
+        self.check_manifold(t, b, q)  # after the finiteness check: NaN is the clearer diagnosis
+        self.note_compression(t, T)
         self.values.update(zip(self._out_names, out.tolist()))
 
     def check_manifold(self, t, b, q) -> None:
@@ -167,7 +171,13 @@ class ElasticPlant(_PlantBlock):
         order = int(self.values["integrator.order"])
         if order not in (0, 2, 4):
             raise ParameterError("integrator.order", f"must be 0 (automatic), 2 or 4, got {order}")
-        return CartesianIntegrator(p, order=order, max_step=self._max_step())
+        it = CartesianIntegrator(p, order=order, max_step=self._max_step())
+        if not it.h_stable >= MIN_SUBSTEP:
+            raise ParameterError("cable.k", f"{p.k:g} N/m (with cable.c = {p.c:g} N s/m, m_Q = {p.m_Q:g} kg, "
+                                 f"m_L = {p.m_L:g} kg, J_L and attach[j].r) needs internal steps of "
+                                 f"{it.h_stable:.3g} s to stay stable, below the smallest allowed, {MIN_SUBSTEP} s: "
+                                 "lower cable.k (or raise the masses), or use PlantReduced for inextensible cables")
+        return it
 
     def load_state(self, s: CoordState) -> None:
         self.integrator.load(s if self.formulation == "coordinates" else to_bodies(self.p, s))

@@ -3,6 +3,8 @@
 A backend gives the ModelInfo of a model and creates instances of it (`Slave`s). A slave offers
     accessor(names) -> (read() -> list, write(list))   values of those variables, in that order
     setup(start_time), enter_initialization(), exit_initialization(), step(t, h)
+    warnings() -> list[str]                             what the instance warned of since the last call
+    terminate()                                         at the end of a completed run
     close()                                             terminate if still possible, then free
 Failed calls raise SimulationError naming the instance and the call; close() never raises.
 

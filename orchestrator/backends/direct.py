@@ -60,5 +60,12 @@ class BlockSlave:
     def step(self, t: float, h: float) -> None:
         self._call("fmi2DoStep", self.block.step, t, h)
 
+    def warnings(self) -> list[str]:
+        """What the block reported since the last call (the FMU sends these as fmi2Warning)."""
+        return self.block.drain_warnings()
+
+    def terminate(self) -> None:
+        pass
+
     def close(self) -> None:
         self.block = None

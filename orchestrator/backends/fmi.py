@@ -2,7 +2,9 @@
 
 Each FMU file is extracted once into a private temporary folder, however many instances it has.
 Every call's status is checked (fmpy raises above fmi2Warning); the FMU's own log messages sent
-during a failed call become the error's detail.
+during a failed call become the error's detail, and those logged with status fmi2Warning are
+handed to the master (`warnings()`). An archive whose entries would land outside its extraction
+folder is refused before anything is extracted (orchestrator/archive.py).
 """
 from __future__ import annotations
 
@@ -12,11 +14,12 @@ from collections import deque
 from ctypes import byref
 from pathlib import Path
 
+from ..archive import ArchiveError, check_archive, safe_extract
 from ..errors import ScenarioError, SimulationError
 from ..models import CAST, ModelInfo, from_model_description
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
-ERROR = 3
+WARNING, ERROR = 1, 3
 READ_CAST = {**CAST, "String": lambda b: b.decode("utf-8") if isinstance(b, bytes) else str(b)}
 
 
@@ -39,6 +42,7 @@ class FmuBackend:
         if name not in self._models:
             path = self._file(name, key)
             try:
+                check_archive(path)
                 info, md = from_model_description(path)
             except Exception as e:
                 raise ScenarioError(self.scenario.where(), key, f"{path} is not a usable FMU: {e}") from None
@@ -47,12 +51,18 @@ class FmuBackend:
             self._models[name] = (info, md, path)
         return self._models[name][0]
 
+    def path(self, name: str) -> Path:
+        """The .fmu file of a model that model() has loaded."""
+        return self._models[name][2]
+
     def instantiate(self, model: ModelInfo, name: str) -> "FmuSlave":
-        from fmpy import extract
         info, md, path = self._models[model.name]
         if model.name not in self._unzipped:
             self._tmp = self._tmp or tempfile.mkdtemp(prefix="quadload_fmus_")
-            self._unzipped[model.name] = extract(str(path), unzipdir=str(Path(self._tmp) / model.name))
+            try:
+                self._unzipped[model.name] = str(safe_extract(path, Path(self._tmp) / model.name))
+            except ArchiveError as e:
+                raise SimulationError(name, "extracting the FMU", str(e)) from None
         return FmuSlave(info, md, self._unzipped[model.name], name)
 
     def close(self) -> None:
@@ -67,6 +77,7 @@ class FmuSlave:
 
         self.model, self.name = model, name
         self.messages: deque[tuple[int, int, str]] = deque(maxlen=100)  # (serial, status, text)
+        self._warnings: list[str] = []  # fmi2Warning messages not yet taken by warnings()
         self._serial = 0
         self._state = "new"  # -> loaded -> instantiated -> initialized; "broken" after error/fatal
         self._fmu = self._call("loading the FMU library", FMU2Slave, guid=md.guid, unzipDirectory=unzipdir,
@@ -78,12 +89,24 @@ class FmuSlave:
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         addLoggerProxy(byref(self._callbacks))  # formats printf-style messages before they reach us
-        self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        try:
+            self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        except SimulationError:
+            self.close()  # unload the library: the master never sees this instance
+            raise
         self._state = "instantiated"
 
     def _logged(self, env, instance, status, category, message):
         self._serial += 1
-        self.messages.append((self._serial, status, message.decode("utf-8", "replace")))
+        text = message.decode("utf-8", "replace")
+        self.messages.append((self._serial, status, text))
+        if status == WARNING and len(self._warnings) < 1000:  # bounded if nobody drains them
+            self._warnings.append(text)
+
+    def warnings(self) -> list[str]:
+        """The fmi2Warning messages logged since the last call."""
+        out, self._warnings = self._warnings, []
+        return out
 
     def _call(self, what: str, fn, *args, **kwargs):
         from fmpy.fmi1 import FMICallException
@@ -94,7 +117,7 @@ class FmuSlave:
             if e.status >= ERROR:
                 self._state = "broken"
             label = STATUS[e.status] if 0 <= e.status < len(STATUS) else f"illegal status {e.status}"
-            said = "; ".join(text for serial, _, text in self.messages if serial > mark)
+            said = "; ".join(" ".join(text.split()) for serial, _, text in self.messages if serial > mark)  # one line
             raise SimulationError(self.name, f"{what} returned {label}", said) from None
         except Exception as e:
             raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}") from None
@@ -136,11 +159,20 @@ class FmuSlave:
     def step(self, t: float, h: float) -> None:
         self._call("fmi2DoStep", self._fmu.doStep, t, h)
 
+    def terminate(self) -> None:
+        """fmi2Terminate at the end of a completed run (SimulationError if it fails)."""
+        if self._state == "initialized":
+            try:
+                self._call("fmi2Terminate", self._fmu.terminate)
+            finally:
+                if self._state == "initialized":
+                    self._state = "terminated"
+
     def close(self) -> None:
         """fmi2Terminate where FMI allows it (not after error or fatal), then always free: no leaks."""
         state, self._state = self._state, "closed"
         calls = [self._fmu.terminate] if state == "initialized" else []
-        if state in ("instantiated", "initialized", "broken"):
+        if state in ("instantiated", "initialized", "terminated", "broken"):
             calls.append(self._fmu.freeInstance)  # also unloads the library
         elif state == "loaded":
             calls.append(self._fmu.freeLibrary)
