@@ -1,0 +1,57 @@
+"""`quadload export`: a scenario as files other tools run: FMU copies, OspSystemStructure.xml, <name>.ssp.
+
+Everything comes from the checked SystemStructure (instances, start values, connections, steps),
+so the export knows no more of the models than the orchestrator does.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..run import opened
+from .fmu_copy import plan, write_copy
+from .osp import osp_structure
+from .ssp import ssd_structure, write_ssp
+from .xmltext import xml_bytes
+
+OSP_NAME = "OspSystemStructure.xml"
+
+
+@dataclass
+class Export:
+    folder: Path
+    fmus: dict[str, Path]  # instance -> its FMU copy
+    osp: Path
+    ssp: Path
+    structure: object  # the SystemStructure exported
+    warnings: list[str] = field(default_factory=list)
+
+
+def _warnings(structure) -> list[str]:
+    sc, out = structure.scenario, list(structure.warnings)
+    if sc.coupling != "jacobi":
+        out.append(f"the scenario couples {sc.coupling}; libcosim's fixed-step algorithm is Jacobi, so its "
+                   "results match `coupling = \"jacobi\"` (set it to compare)")
+    if sc.extrapolation != "hold":
+        out.append(f"extrapolation = \"{sc.extrapolation}\" is not exported: libcosim holds inputs")
+    if structure.overrides:
+        names = sorted({f"{o.instance}.{o.input}" for o in structure.overrides})
+        out.append(f"overrides are not exported (inputs held over a time window): {', '.join(names)}")
+    return out
+
+
+def export_scenario(path, out: Path, assignments=(), fmu_dir: Path | None = None) -> Export:
+    """Write the export of a scenario file into `out`; ScenarioError if the scenario cannot run."""
+    with opened(path, assignments, "fmu", fmu_dir) as (structure, host):
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        copies = plan(structure)
+        written = {}
+        for copy in {c.file: c for c in copies.values()}.values():
+            model = structure.instance(copy.instances[0]).model
+            written[copy.file] = write_copy(host.path(copy.model), out / copy.file, copy, model)
+        name = structure.scenario.path.stem
+        osp = out / OSP_NAME
+        osp.write_bytes(xml_bytes(osp_structure(structure, copies)))
+        ssp = write_ssp(out / f"{name}.ssp", xml_bytes(ssd_structure(structure, copies, name)), list(written.values()))
+        return Export(out, {i: written[c.file] for i, c in copies.items()}, osp, ssp, structure, _warnings(structure))

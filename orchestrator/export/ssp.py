@@ -1,0 +1,94 @@
+"""An SSP 1.0 archive: SystemStructure.ssd plus the FMU copies under resources/.
+
+The .ssd has one component per instance, its connectors, the connections, the start values as
+inline ParameterBindings (SSV parameter sets, names relative to the component, as libcosim reads
+them), the default experiment, and the step sizes as OSP annotations (libcosim's
+osp:FixedStepAlgorithm baseStepSize and a per-component osp:StepSizeHint).
+
+Connectors: connected inputs, and outputs that are connected or recorded. An unconnected input
+is left out on purpose: FMPy's SSP runner sets every input connector each step (0.0 if nothing
+feeds it), which would overwrite the start value.
+Tags carry their prefixes literally (ssd:, ssc:, ...), as libcosim's parser matches them by text.
+"""
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement
+
+from fmus.adapter import _xml_value
+
+from .osp import seconds
+
+NAMESPACES = {
+    "xmlns:ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "xmlns:ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "xmlns:ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "xmlns:osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+OSP_ANNOTATION = "com.opensimulationplatform"
+SSD_NAME = "SystemStructure.ssd"
+
+
+def _annotation(parent: Element, tag: str, **attrs) -> Element:
+    a = SubElement(SubElement(parent, "ssd:Annotations"), "ssc:Annotation", type=OSP_ANNOTATION)
+    return SubElement(a, tag, **attrs)
+
+
+def _connectors(structure, inst) -> list[str]:
+    used = {c.input for c in structure.connections if c.target == inst.name}
+    used |= {c.output for c in structure.connections if c.source == inst.name}
+    used |= {v for i, v in structure.record if i == inst.name and inst.model[v].causality == "output"}
+    return [v.name for v in inst.model.variables if v.name in used]
+
+
+def _component(elements: Element, structure, inst, source: str) -> None:
+    comp = SubElement(elements, "ssd:Component", name=inst.name, type="application/x-fmu-sharedlibrary",
+                      source=source)
+    names = _connectors(structure, inst)
+    if names:
+        connectors = SubElement(comp, "ssd:Connectors")
+        for name in names:
+            var = inst.model[name]
+            SubElement(SubElement(connectors, "ssd:Connector", name=name, kind=var.causality), f"ssc:{var.type}")
+    if inst.values:
+        binding = SubElement(SubElement(comp, "ssd:ParameterBindings"), "ssd:ParameterBinding")
+        pset = SubElement(SubElement(binding, "ssd:ParameterValues"), "ssv:ParameterSet", version="1.0",
+                          name=inst.name)
+        params = SubElement(pset, "ssv:Parameters")
+        for name, value in inst.values.items():
+            kind = inst.model[name].type
+            SubElement(SubElement(params, "ssv:Parameter", name=name), f"ssv:{kind}", value=_xml_value(kind, value))
+    _annotation(comp, "osp:StepSizeHint", value=seconds(inst.step))
+
+
+def ssd_structure(structure, copies, name: str) -> Element:
+    """SystemStructure.ssd of a SystemStructure; `copies`: instance -> fmu_copy.Copy."""
+    sc = structure.scenario
+    root = Element("ssd:SystemStructureDescription", NAMESPACES, version="1.0", name=name,
+                   generationTool="quadload export")
+    system = SubElement(root, "ssd:System", name=name, description=sc.description)
+    elements = SubElement(system, "ssd:Elements")
+    for inst in structure.instances:
+        _component(elements, structure, inst, f"resources/{copies[inst.name].file}")
+    if structure.connections:
+        conns = SubElement(system, "ssd:Connections")
+        for c in structure.connections:
+            SubElement(conns, "ssd:Connection", startElement=c.source, startConnector=c.output,
+                       endElement=c.target, endConnector=c.input)
+    experiment = SubElement(root, "ssd:DefaultExperiment", startTime=seconds(sc.start), stopTime=seconds(sc.stop))
+    algorithm = _annotation(experiment, "osp:Algorithm")
+    SubElement(algorithm, "osp:FixedStepAlgorithm", baseStepSize=seconds(sc.base_step))
+    return root
+
+
+def write_ssp(path: Path, ssd: bytes, fmus: list[Path]) -> Path:
+    """The archive: SystemStructure.ssd at the root, each FMU as resources/<file name>; fixed
+    timestamps, so the same export gives the same bytes."""
+    entries = [(SSD_NAME, ssd)] + [(f"resources/{f.name}", f.read_bytes()) for f in sorted(fmus)]
+    with zipfile.ZipFile(path, "w") as z:
+        for name, data in entries:
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            z.writestr(info, data)
+    return path
