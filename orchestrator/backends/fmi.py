@@ -117,7 +117,7 @@ class FmuSlave:
             if e.status >= ERROR:
                 self._state = "broken"
             label = STATUS[e.status] if 0 <= e.status < len(STATUS) else f"illegal status {e.status}"
-            said = "; ".join(" ".join(text.split()) for serial, _, text in self.messages if serial > mark)  # one line
+            said = "; ".join(" ".join(text.split()) for serial, _, text in self.messages if serial > mark)
             raise SimulationError(self.name, f"{what} returned {label}", said) from None
         except Exception as e:
             raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}") from None
