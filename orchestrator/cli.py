@@ -31,12 +31,22 @@ def _run(args) -> int:
     if result.status != "ok":
         print(f"{PROG}: run failed: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
         return 1
+    _figures(result.folder)
     m = result.summary["metrics"]
     print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
     if result.summary.get("scores"):
         from .scoring import table
         print(table(result.summary["scores"]))
     return 0
+
+
+def _figures(folder) -> None:
+    """The paper's figures beside the CSV; a plotting problem must not turn a good run into a failure."""
+    from .figures import paper_figures
+    try:
+        paper_figures(folder)
+    except Exception as e:  # noqa: BLE001 - reported, the run's results stand
+        print(f"{PROG}: warning: figures not written: {type(e).__name__}: {e}", file=sys.stderr)
 
 
 def _check(args) -> int:
@@ -55,8 +65,12 @@ def _check(args) -> int:
 
 
 def _plot(args) -> int:
+    from .figures import paper_figures
     from .plot import plot
     print(plot(args.results, args.out, args.variables))
+    if not args.variables and Path(args.results).is_dir():
+        for f in paper_figures(args.results):
+            print(f)
     return 0
 
 

@@ -1,0 +1,116 @@
+"""The paper's figures from a results folder, by signal name (a figure is skipped when its signals
+were not recorded): tracking (Fig. 3), 3-D path with top and side views (Figs. 4 and 6), tracking
+errors (Fig. 5), cable tensions and stretch, thrusts. Presentation only: no physics here."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .plot import read_results
+
+LOAD, REF = "plant.load.x[{}]", "ref.ref.x[{}]"
+AXES = ("x", "y", "z")
+
+
+def _series(columns, data, name):
+    return data[:, columns.index(name)] if name in columns else None
+
+
+def _all(columns, data, template, n):
+    out = [_series(columns, data, template.format(k)) for k in range(1, n + 1)]
+    return None if any(s is None for s in out) else out
+
+
+def _count(columns, template):
+    n = 0
+    while template.format(n + 1) in columns:
+        n += 1
+    return n
+
+
+def paper_figures(results: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(results)
+    columns, data = read_results(folder)
+    t = data[:, 0]
+    written = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        fig.savefig(folder / name, dpi=110)
+        plt.close(fig)
+        written.append(folder / name)
+
+    x, xd = _all(columns, data, LOAD, 3), _all(columns, data, REF, 3)
+    if x and xd:
+        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6))
+        for k, ax in enumerate(axes):
+            ax.plot(t, xd[k], "k--", lw=1, label="desired")
+            ax.plot(t, x[k], lw=1.2, label="load")
+            ax.set_ylabel(f"{AXES[k]} [m]")
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=8)
+        axes[-1].set_xlabel("time [s]")
+        save(fig, "tracking.png")
+        fig = plt.figure(figsize=(11, 4))
+        ax3 = fig.add_subplot(1, 3, 1, projection="3d")
+        ax3.plot(*xd, "k--", lw=1)
+        ax3.plot(*x, lw=1.2)
+        ax3.set_xlabel("x")
+        ax3.set_ylabel("y")
+        ax3.set_zlabel("z")
+        for i, (a, b, title) in enumerate(((0, 1, "top view (x, y)"), (0, 2, "side view (x, z)")), 2):
+            ax = fig.add_subplot(1, 3, i)
+            ax.plot(xd[a], xd[b], "k--", lw=1, label="desired")
+            ax.plot(x[a], x[b], lw=1.2, label="load")
+            ax.set_title(title, fontsize=9)
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(alpha=0.3)
+        save(fig, "trajectory3d.png")
+    ex, eR = _all(columns, data, "ctrl.ctrl.e_x[{}]", 3), _all(columns, data, "ctrl.ctrl.e_R[{}]", 3)
+    if ex:
+        fig, axes = plt.subplots(2 if eR else 1, 1, sharex=True, figsize=(7, 5), squeeze=False)
+        for k in range(3):
+            axes[0, 0].plot(t, ex[k], lw=1, label=f"e_x {AXES[k]}")
+            if eR:
+                axes[1, 0].plot(t, eR[k], lw=1, label=f"e_R {k + 1}")
+        axes[0, 0].set_ylabel("position error [m]")
+        if eR:
+            axes[1, 0].set_ylabel("attitude error [1]")
+        for ax in axes[:, 0]:
+            ax.legend(fontsize=7)
+            ax.grid(alpha=0.3)
+        axes[-1, 0].set_xlabel("time [s]")
+        save(fig, "errors.png")
+    n = _count(columns, "plant.cable[{}].tension")
+    if n:
+        T = _all(columns, data, "plant.cable[{}].tension", n)
+        lengths = _all(columns, data, "plant.cable[{}].l", n)
+        fig, axes = plt.subplots(2 if lengths else 1, 1, sharex=True, figsize=(7, 5), squeeze=False)
+        for j in range(n):
+            axes[0, 0].plot(t, T[j], lw=1, label=f"cable {j + 1}")
+            if lengths:
+                axes[1, 0].plot(t, lengths[j], lw=1, label=f"cable {j + 1}")
+        axes[0, 0].set_ylabel("tension [N]")
+        if lengths:
+            axes[1, 0].set_ylabel("length [m]")
+        for ax in axes[:, 0]:
+            ax.legend(fontsize=7, ncol=n)
+            ax.grid(alpha=0.3)
+        axes[-1, 0].set_xlabel("time [s]")
+        save(fig, "cables.png")
+    n = _count(columns, "plant.quad[{}].f")
+    if n:
+        fig, ax = plt.subplots(figsize=(7, 3))
+        for j, f in enumerate(_all(columns, data, "plant.quad[{}].f", n)):
+            ax.plot(t, f, lw=1, label=f"quadrotor {j + 1}")
+        ax.set_ylabel("thrust [N]")
+        ax.set_xlabel("time [s]")
+        ax.legend(fontsize=7, ncol=n)
+        ax.grid(alpha=0.3)
+        save(fig, "thrusts.png")
+    return written
