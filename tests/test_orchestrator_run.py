@@ -154,10 +154,11 @@ def _runnable(path):
 
 @pytest.mark.parametrize("path", [_runnable(p) for p in sorted(SCENARIOS.glob("*.toml"))], ids=lambda p: p.stem)
 def test_every_scenario_runs_to_completion(tmp_path, registered_fmus, path):
-    """Shortened to 0.1 s (a multiple of every step used), through the FMUs."""
-    r = run_scenario(path, tmp_path / path.stem, ["stop_time=0.1"], "fmu", registered_fmus)
+    """Shortened to 1 s (a multiple of every step used; long enough to pass the initial transient of
+    the paper cases, where an unstable rate choice diverged at 0.65 s), through the FMUs."""
+    r = run_scenario(path, tmp_path / path.stem, ["stop_time=1.0"], "fmu", registered_fmus)
     assert r.status == "ok", r.error
-    assert read_csv(r.csv)["time"][-1] == 0.1
+    assert read_csv(r.csv)["time"][-1] == 1.0
 
 
 def test_a_bad_parameter_fails_initialisation_and_frees_everything(tmp_path, registered_fmus, fmi_calls):
