@@ -179,3 +179,16 @@ def test_progress_bar_shows_simulated_time_wall_time_and_eta():
     bar.sample(1.0, [])
     bar.finish("ok")
     assert "] 1.000/2 s  wall " in stream.getvalue() and "ETA" in stream.getvalue()
+
+
+def test_fmu_messages_reach_the_instance_that_sent_them(tmp_path, registered_fmus):
+    """fmpy's logger proxy is process-global (it calls the latest instance's logger): with seven
+    instances, a plant warning must still be the plant's, and a plant failure must carry its reason."""
+    path = SCENARIOS / "paper_nominal.toml"
+    r = run_scenario(path, tmp_path / "w", ["stop_time=0.1", "plant.init.cable[3].l=0.98"], "fmu", registered_fmus)
+    assert r.status == "ok", r.error
+    compressed = [w for w in r.summary["warnings"] if "in compression" in w]
+    assert compressed and all(w.startswith("instance 'plant': Plant: cable ") for w in compressed)
+    bad = run_scenario(path, tmp_path / "f", ["stop_time=0.1", "plant.init.load.Omega[1]=1e200"], "fmu",
+                       registered_fmus)
+    assert bad.status == "failed" and bad.error.startswith("instance 'plant'") and "non-finite" in bad.error

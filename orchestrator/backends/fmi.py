@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import weakref
 from collections import deque
 from ctypes import byref
 from pathlib import Path
@@ -71,6 +72,10 @@ class FmuBackend:
 
 
 class FmuSlave:
+    # fmpy's native logger proxy keeps ONE Python logger, the one of the latest instance it was given,
+    # and passes every instance's messages to it with the instance name: route them by that name.
+    _live: "weakref.WeakValueDictionary[str, FmuSlave]" = weakref.WeakValueDictionary()
+
     def __init__(self, model: ModelInfo, md, unzipdir: str, name: str):
         from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
         from fmpy.logging import addLoggerProxy
@@ -89,6 +94,7 @@ class FmuSlave:
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         addLoggerProxy(byref(self._callbacks))  # formats printf-style messages before they reach us
+        FmuSlave._live[name] = self
         try:
             self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
         except SimulationError:
@@ -97,6 +103,10 @@ class FmuSlave:
         self._state = "instantiated"
 
     def _logged(self, env, instance, status, category, message):
+        name = instance.decode("utf-8", "replace") if instance else self.name
+        FmuSlave._live.get(name, self)._receive(status, message)
+
+    def _receive(self, status, message):
         self._serial += 1
         text = message.decode("utf-8", "replace")
         self.messages.append((self._serial, status, text))
