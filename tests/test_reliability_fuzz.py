@@ -27,6 +27,7 @@ from components.errors import QuadloadError
 from orchestrator import timebase
 from orchestrator.errors import ScenarioError
 from orchestrator.run import check_scenario, run_scenario
+from orchestrator_fixtures import scenario_file  # noqa: F401  (fixture)
 from orchestrator.scenario import INSTANCE, OVERRIDE, RECORD, TOP, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -434,14 +435,3 @@ def test_a_disturbance_table_through_the_master(tmp_path, scenario_file):
         assert r.status == status, r.error
         if status == "failed":
             assert f"parameter 'table.file': {table}: line 3: time 0.0 does not follow 0.0" in r.error
-
-
-@pytest.fixture
-def scenario_file(tmp_path):
-    import textwrap
-
-    def write(text: str, name: str = "s") -> Path:
-        path = tmp_path / f"{name}.toml"
-        path.write_text(textwrap.dedent(text))
-        return path
-    return write
