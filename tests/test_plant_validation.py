@@ -83,3 +83,28 @@ def test_params_object_validates_itself():
         PlantParams(r=np.array([[1.0, 0, 0], [0, 1.0, 0]]))
     p = PlantParams.box()
     assert np.allclose(np.diag(p.J_L), [0.67333333, 0.17333333, 0.83333333])
+
+
+def test_cable_eps_sets_stiffness_and_damping_as_the_paper_scales_them():
+    """k = kbar/eps^2, c = cbar/eps; cbar = 0 means 2 sqrt(kbar m_Q); eps = 0 leaves cable.k, cable.c."""
+    b = ElasticPlant()
+    b.set("cable.eps", 0.02)
+    b.set("cable.kbar", 2.0)
+    b.initialize(0.0)
+    p = b.params()
+    assert p.k == pytest.approx(2.0 / 0.02**2, rel=1e-14)
+    assert p.c == pytest.approx(2.0 * math.sqrt(2.0 * p.m_Q) / 0.02, rel=1e-14)
+    plain = ElasticPlant()
+    plain.set("cable.k", 123.0)
+    plain.initialize(0.0)
+    assert plain.params().k == 123.0
+
+
+@pytest.mark.parametrize("name, value", [("cable.eps", -0.1), ("cable.eps", math.nan), ("cable.kbar", 0.0),
+                                         ("cable.cbar", -1.0)])
+def test_bad_cable_eps_parameters_are_named(name, value):
+    b = ElasticPlant()
+    b.set("cable.eps", 0.05)
+    b.set(name, value)
+    with pytest.raises(ParameterError, match=name.replace(".", r"\.")):
+        b.initialize(0.0)

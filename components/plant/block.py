@@ -1,6 +1,8 @@
 """Plant and PlantReduced as steppable blocks (see components/block.py)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..block import Block
@@ -11,7 +13,7 @@ from .cartesian import CartesianIntegrator
 from .coordinates import CoordinateIntegrator
 from .interface import plant_interface
 from .mechanics import elastic_energy, kinetic_energy
-from .params import PlantParams
+from .params import PlantParams, cable_from_eps
 from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
 
 
@@ -53,10 +55,26 @@ class _PlantBlock(Block):
         kw = {}
         if not self.reduced:
             kw = dict(k=v["cable.k"], c=v["cable.c"], tension_only=bool(v["cable.tension_only"]))
+            kw.update(self._cable_from_eps())
         r = np.array([self._v(f"attach[{j}].r") for j in range(1, self.n + 1)])
         scalars = self.param_vector(["m_L", "m_Q", "L", "g"])
         return PlantParams(m_L=scalars[0], J_L=self._m("J_L"), m_Q=scalars[1], J_Q=self._m("J_Q"),
                            L=scalars[2], g=scalars[3], r=r, **kw)
+
+    def _cable_from_eps(self) -> dict:
+        """k and c from the paper's eps, kbar, cbar when cable.eps > 0 (the eps sweeps of the study)."""
+        v = self.values
+        eps, kbar, cbar = (float(v[f"cable.{x}"]) for x in ("eps", "kbar", "cbar"))
+        if not (math.isfinite(eps) and eps >= 0):
+            raise ParameterError("cable.eps", f"must be >= 0 (0: use cable.k and cable.c), got {eps}")
+        if eps == 0:
+            return {}
+        if not (math.isfinite(kbar) and kbar > 0):
+            raise ParameterError("cable.kbar", f"must be a positive finite number, got {kbar}")
+        if not (math.isfinite(cbar) and cbar >= 0):
+            raise ParameterError("cable.cbar", f"must be >= 0 (0: critical damping 2 sqrt(kbar m_Q)), got {cbar}")
+        k, c = cable_from_eps(eps, kbar, cbar or None, float(v["m_Q"]))
+        return {"k": k, "c": c}
 
     def initial_state(self, p: PlantParams) -> CoordState:
         js = range(1, self.n + 1)

@@ -58,6 +58,10 @@ def _parameters(n: int, reduced: bool) -> list[Variable]:
         p += [
             Variable("cable.k", "parameter", d.k, "N/m", "cable stiffness (k = kbar/eps^2)"),
             Variable("cable.c", "parameter", d.c, "N.s/m", "cable damping (c = cbar/eps)"),
+            Variable("cable.eps", "parameter", 0.0, "1",
+                     "singular-perturbation parameter: if > 0, cable.k = kbar/eps^2 and cable.c = cbar/eps replace the two above"),
+            Variable("cable.kbar", "parameter", 1.0, "N/m", "kbar of cable.eps"),
+            Variable("cable.cbar", "parameter", 0.0, "N.s/m", "cbar of cable.eps (0: 2 sqrt(kbar m_Q), critical damping of one quadrotor)"),
             Variable("cable.tension_only", "parameter", False, "", "slack-able cables: no compression", "Boolean"),
             Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"),
             Variable("integrator.order", "parameter", 0, "", "0: automatic, 2: Stoermer-Verlet splitting, 4: its Yoshida composition", "Integer"),
