@@ -4,6 +4,9 @@ from __future__ import annotations
 import numpy as np
 
 E3 = np.array([0.0, 0.0, 1.0])
+_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])  # cross(): component i uses i+1 and i+2
+for _a in (E3, _NEXT, _PREV):
+    _a.setflags(write=False)
 
 
 def hat(w: np.ndarray) -> np.ndarray:
@@ -89,9 +92,8 @@ def tangent_part(q: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product; numpy.cross costs ~40 us on tiny arrays, this ~4 us."""
+    """Row-wise cross product; numpy.cross costs ~40 us on tiny arrays, this a few us.
+    Component i is a[i+1] b[i+2] - a[i+2] b[i+1] (indices mod 3), as three whole-array operations."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]

@@ -162,6 +162,8 @@ class AttitudeController(Block):
     """
 
     interface = attitude_interface()
+    _U, _R, _OMEGA = vec("u"), mat("quad.R"), vec("quad.Omega")
+    _OUT = tuple((name, vec("quad.M" if name == "M" else name)) for name in ("M", "e_R", "e_Omega", "b3_d"))
 
     def params(self) -> AttitudeParams:
         J = np.array(self.param_vector(mat("J_Q"))).reshape(3, 3)
@@ -181,9 +183,9 @@ class AttitudeController(Block):
 
     def evaluate(self) -> None:
         v, t = self.values, self._clock
-        u = np.array([v[k] for k in vec("u")], dtype=float)
-        R = np.array([v[k] for k in mat("quad.R")], dtype=float).reshape(3, 3)
-        Om = np.array([v[k] for k in vec("quad.Omega")], dtype=float)
+        u = np.array([v[k] for k in self._U], dtype=float)
+        R = np.array([v[k] for k in self._R], dtype=float).reshape(3, 3)
+        Om = np.array([v[k] for k in self._OMEGA], dtype=float)
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(R)) and np.all(np.isfinite(Om))):
             raise NumericalError(f"AttitudeController: non-finite input at t = {t:.6g} s")
         if self._mem["t"] is None or t != self._mem["t"]:
@@ -191,8 +193,8 @@ class AttitudeController(Block):
         self._mem = self._law.desired(self._before, t, u)
         out = self._law(self._mem, u, R, Om)
         v["quad.f"] = out["f"]
-        for name in ("M", "e_R", "e_Omega", "b3_d"):
-            v.update(zip(vec("quad.M" if name == "M" else name), out[name].tolist()))
+        for name, names in self._OUT:
+            v.update(zip(names, out[name].tolist()))
 
     def hidden_state(self):
         return {"before": self._before, "mem": self._mem, "clock": self._clock} if self.initialized else None

@@ -86,15 +86,15 @@ class LoadLaw:
         e_Om = Om - Om_d
         M = (e_R * -k.k_R - e_Om * k.k_Omega + tcross(Om_d, Om_d @ p.J_L.T)
              + (RtRd @ ref["dOmega"]) @ p.J_L.T)
-        nu = (self.P_pinv @ concat([Rt @ F, M])).map(lambda c: c.reshape(p.n, 3))
+        nu = (self.P_pinv @ concat([Rt @ F, M])).reshape(p.n, 3)
         return dict(F=F, M=M, e_x=e_x, e_v=e_v, e_R=e_R, e_Omega=e_Om, mu_d=nu @ Rt)
 
     def accelerations(self, mu_d: Taylor, q: Taylor, R: Taylor, Om: Taylor) -> tuple[Taylor, Taylor]:
         """Closed-loop load accelerations when cable j pulls with mu_j = q_j q_j^T mu~_j."""
         p = self.p
-        mu = q * dot(q, mu_d).map(lambda c: c[:, None])
-        a = mu.map(lambda c: np.sum(c, axis=0) / p.m_L) - p.g * E3
-        torque = tcross(lift(p.r, mu.order), mu @ R).map(lambda c: np.sum(c, axis=0))
+        mu = q * dot(q, mu_d).column()
+        a = mu.sum(0) / p.m_L - p.g * E3
+        torque = tcross(lift(p.r, mu.order), mu @ R).sum(0)
         dOm = (torque - tcross(Om, Om @ p.J_L.T)) @ self.J_inv.T
         return a, dOm
 
@@ -157,4 +157,4 @@ def desired_directions(mu_d: Taylor, q: np.ndarray) -> Taylor:
     idle = np.linalg.norm(mu_d.value, axis=1) < MU_MIN
     if idle.any():
         mu_d = Taylor([np.where(idle[:, None], -q if k == 0 else 0.0, c) for k, c in enumerate(mu_d.c)])
-    return -mu_d / norm(mu_d).map(lambda c: c[:, None])
+    return -mu_d / norm(mu_d).column()

@@ -80,6 +80,11 @@ class LoadController(Block):
         self._q = [vec(f"cable[{j}].q") for j in js]
         self._w = [vec(f"cable[{j}].omega") for j in js]
         self._out = [(name, _names(name, shape, n)) for name, shape, _, _ in OUTPUTS]
+        self._all_out = [x for _, names in self._out for x in names]
+        self._load_names = [vec("load.x"), vec("load.v"), mat("load.R"), vec("load.Omega"), vec("load.a"),
+                            vec("load.dOmega")]
+        self._ref_names = [(k, vec(f"ref.{k}")) for k in POS_NAMES + RATE_NAMES]
+        self._ref_R = mat("ref.R")
 
     def law(self) -> LoadLaw:
         v = self.values
@@ -103,22 +108,23 @@ class LoadController(Block):
         return np.array([self.values[k] for k in names], dtype=float)
 
     def inputs(self) -> tuple[LoadState, dict]:
-        s = LoadState(self._vec(vec("load.x")), self._vec(vec("load.v")), self._vec(mat("load.R")).reshape(3, 3),
-                      self._vec(vec("load.Omega")), np.array([self._vec(x) for x in self._q]),
-                      np.array([self._vec(x) for x in self._w]), self._vec(vec("load.a")), self._vec(vec("load.dOmega")))
-        d = {k: self._vec(vec(f"ref.{k}")) for k in POS_NAMES + RATE_NAMES}
-        d["R"] = self._vec(mat("ref.R")).reshape(3, 3)
+        x, v, R, Om, a, dOm = (self._vec(names) for names in self._load_names)
+        s = LoadState(x, v, R.reshape(3, 3), Om, np.array([self._vec(x) for x in self._q]),
+                      np.array([self._vec(x) for x in self._w]), a, dOm)
+        d = {k: self._vec(names) for k, names in self._ref_names}
+        d["R"] = self._vec(self._ref_R).reshape(3, 3)
         return s, reference_series(d)
 
     def evaluate(self) -> None:
         s, ref = self.inputs()
         out = self._law(s, ref)
-        for name, names in self._out:
-            x = np.ravel(out[name])
-            if not np.all(np.isfinite(x)):
-                raise NumericalError(f"LoadController: ctrl.{name} is not finite; check the inputs "
-                                     "(cable directions must be unit vectors, load.R a rotation)")
-            self.values.update(zip(names, x.tolist()))
+        parts = [np.ravel(out[name]) for name, _ in self._out]
+        x = np.concatenate(parts)
+        if not np.all(np.isfinite(x)):
+            name = next(name for (name, _), part in zip(self._out, parts) if not np.all(np.isfinite(part)))
+            raise NumericalError(f"LoadController: ctrl.{name} is not finite; check the inputs "
+                                 "(cable directions must be unit vectors, load.R a rotation)")
+        self.values.update(zip(self._all_out, x.tolist()))
 
     def restore_hidden_state(self, hidden) -> None:
         if self.initialized and not hasattr(self, "_law"):

@@ -87,6 +87,18 @@ class Taylor:
         """Apply a linear map to every coefficient (transpose, hat, slicing, sums...)."""
         return Taylor(np.stack([linear(x) for x in self.c]))
 
+    def reshape(self, *shape) -> "Taylor":
+        """Every coefficient reshaped (what map(lambda c: c.reshape(shape)) gives, in one call)."""
+        return Taylor(self.c.reshape((len(self.c),) + shape))
+
+    def sum(self, axis: int) -> "Taylor":
+        """Every coefficient summed over its axis `axis` (>= 0)."""
+        return Taylor(np.sum(self.c, axis=axis + 1))
+
+    def column(self) -> "Taylor":
+        """Every coefficient with a new last axis of length 1 (for broadcasting over rows)."""
+        return Taylor(self.c[..., None])
+
     def _pairs(self, other: "Taylor", op) -> "Taylor":
         n = min(len(self.c), len(other.c))
         a, b = self.c[:n], other.c[:n]
@@ -98,6 +110,10 @@ class Taylor:
         if isinstance(other, Taylor):
             n = min(len(self.c), len(other.c))
             return Taylor(self.c[:n] + other.c[:n])
+        if np.shape(other) == self.c.shape[1:]:  # no broadcasting: add to the value only
+            c = self.c.copy()
+            c[0] = c[0] + other
+            return Taylor(c)
         c = np.array(np.broadcast_arrays(self.c, np.asarray(other, dtype=float)[None])[0])
         c[0] = c[0] + other
         return Taylor(c)
@@ -108,6 +124,9 @@ class Taylor:
         return Taylor(-self.c)
 
     def __sub__(self, other):
+        if isinstance(other, Taylor):  # a - b is a + (-b) exactly in IEEE arithmetic
+            n = min(len(self.c), len(other.c))
+            return Taylor(self.c[:n] - other.c[:n])
         return self + (-other)
 
     def __rsub__(self, other):

@@ -7,7 +7,6 @@ import numpy as np
 
 from ..block import Block
 from ..errors import NumericalError, ParameterError
-from ..manifold import orthonormality_error
 from ..interface import mat, vec
 from .cartesian import CartesianIntegrator
 from .coordinates import CoordinateIntegrator
@@ -42,6 +41,7 @@ class _PlantBlock(Block):
         for k in j:
             self._out_names += vec(f"quad[{k}].x") + vec(f"quad[{k}].v") + mat(f"quad[{k}].R") + vec(f"quad[{k}].Omega")
         self._out_names += ["energy.kinetic", "energy.potential"]
+        self._in_d = vec("dist.F") + vec("dist.M")
 
     # -- parameters -------------------------------------------------------------------------
     def _m(self, name):
@@ -108,10 +108,9 @@ class _PlantBlock(Block):
     def inputs(self, t: float) -> Inputs:
         v = self.values
         try:
+            d = np.array([v[k] for k in self._in_d], dtype=float)
             u = Inputs(np.array([v[k] for k in self._in_f], dtype=float),
-                       np.array([[v[k] for k in row] for row in self._in_M], dtype=float),
-                       np.array([v[k] for k in vec("dist.F")], dtype=float),
-                       np.array([v[k] for k in vec("dist.M")], dtype=float))
+                       np.array([[v[k] for k in row] for row in self._in_M], dtype=float), d[:3], d[3:])
         except (TypeError, ValueError) as e:
             raise NumericalError(f"{self.interface.model_name}: non-numeric input at t = {t}: {e}") from None
         for name, a in (("quad[j].f", u.f), ("quad[j].M", u.M), ("dist.F", u.F_d), ("dist.M", u.M_d)):
@@ -146,14 +145,18 @@ class _PlantBlock(Block):
 
     def check_manifold(self, t, b, q) -> None:
         """Stop when a rotation or a cable direction has drifted off SO(3) / S^2."""
-        worst = {"load.R": orthonormality_error(b.R_L)}
+        R = np.concatenate([b.R_L[None], b.R_Q])
+        rot = np.max(np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)), axis=(1, 2))
+        unit = np.abs(np.sqrt(np.einsum("ij,ij->i", q, q)) - 1.0)
+        if np.max(rot) <= MANIFOLD_TOL and np.max(unit) <= MANIFOLD_TOL:
+            return
+        worst = {"load.R": float(rot[0])}
         for j in range(self.n):
-            worst[f"quad[{j + 1}].R"] = orthonormality_error(b.R_Q[j])
-            worst[f"cable[{j + 1}].q"] = abs(float(np.linalg.norm(q[j])) - 1.0)
+            worst[f"quad[{j + 1}].R"] = float(rot[j + 1])
+            worst[f"cable[{j + 1}].q"] = float(unit[j])
         name, err = max(worst.items(), key=lambda kv: kv[1])
-        if not err <= MANIFOLD_TOL:
-            raise NumericalError(f"{self.interface.model_name}: {name} left its manifold by {err:.3g} "
-                                 f"(> {MANIFOLD_TOL}) at t = {t:.6g} s")
+        raise NumericalError(f"{self.interface.model_name}: {name} left its manifold by {err:.3g} "
+                             f"(> {MANIFOLD_TOL}) at t = {t:.6g} s")
 
     def note_compression(self, t, T) -> None:
         """A bilateral cable pushing is unphysical: warn once each time a cable enters compression."""

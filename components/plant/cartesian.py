@@ -69,10 +69,12 @@ class CartesianIntegrator:
             order = 4 if h4 >= min(max_step, OMEGA_H[4] / omega_max) else 2
         self.order = order
         self.h_stable = h4 if order == 4 else OMEGA_H[2] / omega_max
+        self._geom = None  # cached cable geometry of the present positions (see _geometry)
 
     # -- state conversion --------------------------------------------------------------
     def load(self, b: BodyState) -> None:
         n = self.p.n
+        self._geom = None
         self.x_L, self.v_L = b.x_L.copy(), b.v_L.copy()
         self.x_Q, self.v_Q = b.x_Q.copy(), b.v_Q.copy()
         self.R = np.empty((n + 1, 3, 3))
@@ -92,9 +94,17 @@ class CartesianIntegrator:
     def restore(self, h: dict) -> None:
         for k, v in h.items():
             setattr(self, k, np.array(v, dtype=float))
+        self._geom = None
 
     # -- forces ---------------------------------------------------------------------------
     def _geometry(self):
+        """(l, q, b) of the cables at the present positions; kept until a drift moves the bodies (a
+        kick changes velocities only), so back-to-back kicks and the published accelerations share it."""
+        if self._geom is None:
+            self._geom = self._compute_geometry()
+        return self._geom
+
+    def _compute_geometry(self):
         RL = self.R[0]
         d = self.x_L + self.r @ RL.T - self.x_Q
         l = np.sqrt(np.einsum("ij,ij->i", d, d))
@@ -162,6 +172,7 @@ class CartesianIntegrator:
             active &= ~pushing
 
     def _drift(self, h):
+        self._geom = None
         self.x_L += h * self.v_L
         self.x_Q += h * self.v_Q
         R, Pi, I = self.R, self.Pi, self.I
