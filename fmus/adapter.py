@@ -103,6 +103,9 @@ class BlockSlave(Fmi2Slave):
         self._initial = None  # then: the block as exitInitializationMode would make it (None: not yet)
         for v in iface.variables:
             self.register_variable(self._scalar(v), nested=False)
+        # value reference -> name of the Real variables, for get_real/set_real without per-variable
+        # Python callbacks (vrs are the interface's order, as model_description numbers them)
+        self._real = {vr: v.name for vr, v in enumerate(iface.variables) if v.type == "Real"}
         for name, value in own_start_values(self.resources).items():
             self.block.set(name, value)
 
@@ -148,11 +151,31 @@ class BlockSlave(Fmi2Slave):
             ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
         raise RuntimeError(_printf_safe(msg)) from exc
 
-    # -- values: pythonfmu's own methods, guarded ----------------------------------------------
-    get_real, get_integer, get_boolean, get_string = map(
-        _guarded, (Fmi2Slave.get_real, Fmi2Slave.get_integer, Fmi2Slave.get_boolean, Fmi2Slave.get_string))
-    set_real, set_integer, set_boolean, set_string = map(
-        _guarded, (Fmi2Slave.set_real, Fmi2Slave.set_integer, Fmi2Slave.set_boolean, Fmi2Slave.set_string))
+    # -- values: pythonfmu's own methods, guarded; Reals outside Initialization Mode by name ------
+    get_integer, get_boolean, get_string = map(
+        _guarded, (Fmi2Slave.get_integer, Fmi2Slave.get_boolean, Fmi2Slave.get_string))
+    set_integer, set_boolean, set_string = map(
+        _guarded, (Fmi2Slave.set_integer, Fmi2Slave.set_boolean, Fmi2Slave.set_string))
+
+    @_guarded
+    def get_real(self, vrs):
+        # what pythonfmu's get_real does through each variable's getter, without the callbacks; an
+        # unknown or non-Real reference, or Initialization Mode, takes pythonfmu's path (its errors)
+        real = self._real
+        if self.initializing or not all(vr in real for vr in vrs):
+            return Fmi2Slave.get_real(self, vrs)
+        get = self.block.get
+        return [float(get(real[vr])) for vr in vrs]
+
+    @_guarded
+    def set_real(self, vrs, values):
+        real = self._real
+        if not all(vr in real for vr in vrs):
+            return Fmi2Slave.set_real(self, vrs, values)
+        self._initial = None
+        set_ = self.block.set
+        for vr, x in zip(vrs, values):
+            set_(real[vr], x)
 
     # -- life cycle ----------------------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):

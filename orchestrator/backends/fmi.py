@@ -140,8 +140,8 @@ class FmuSlave:
             positions.append(pos)
             refs.append(v.vr)
         fmu, size = self._fmu, len(names)
-        getters = [(f"fmi2Get{t}", getattr(fmu, f"get{t}"), refs, pos, READ_CAST[t]) for t, (pos, refs) in groups.items()]
-        setters = [(f"fmi2Set{t}", getattr(fmu, f"set{t}"), refs, pos) for t, (pos, refs) in groups.items()]
+        getters = [(f"fmi2Get{t}", self._getter(t, refs), refs, pos, READ_CAST[t]) for t, (pos, refs) in groups.items()]
+        setters = [(f"fmi2Set{t}", self._setter(t, refs), refs, pos) for t, (pos, refs) in groups.items()]
 
         def read() -> list:
             out = [None] * size
@@ -155,6 +155,31 @@ class FmuSlave:
                 self._call(what, set_, refs, [xs[p] for p in pos])
 
         return read, write
+
+    def _getter(self, kind: str, refs: list[int]):
+        """fmpy's get<kind>, and for Reals the same C call on value-reference and value arrays built once."""
+        fmu = self._fmu
+        if kind != "Real":
+            return getattr(fmu, f"get{kind}")
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        vr, value, n = (fmi2ValueReference * len(refs))(*refs), (fmi2Real * len(refs))(), len(refs)
+
+        def get(_refs):
+            fmu.fmi2GetReal(fmu.component, vr, n, value)
+            return value[:]
+        return get
+
+    def _setter(self, kind: str, refs: list[int]):
+        fmu = self._fmu
+        if kind != "Real":
+            return getattr(fmu, f"set{kind}")
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        vr, n = (fmi2ValueReference * len(refs))(*refs), len(refs)
+        array = fmi2Real * n
+
+        def set_(_refs, xs):
+            fmu.fmi2SetReal(fmu.component, vr, n, array(*xs))
+        return set_
 
     def setup(self, start_time: float) -> None:
         self._call("fmi2SetupExperiment", self._fmu.setupExperiment, startTime=start_time)
