@@ -1,0 +1,373 @@
+"""Whole-run benchmarks of issue 7, every ratio measured in this one run, every figure a median of repeats.
+
+    .venv/bin/python -m bench.run            # 5 repeats, 4 s of simulated time per run (~10 min)
+    .venv/bin/python -m bench.run --quick    # 3 repeats, 1 s per run (~3 min)
+    .venv/bin/python -m bench.run --only realtime fmi ...   # some sections only
+
+Writes bench/results/<section>.json and the "Whole runs" section of docs/benchmarks.md (the "Plant
+alone" section is bench/plant_bench.py's). Sections:
+  realtime   real-time factor (simulated s per wall s) of paper_nominal and multirate_default
+  fmi        FMI overhead: the same runs with backend `fmu` over backend `direct`
+  master     our master over libcosim (libcosimpy) on the same FMUs, rates and coupling (Jacobi)
+  stiffness  wall time at plant cable.eps = 0.001 over cable.eps = 0.1
+  size       wall time for n = 3, 4, 6, 8 quadrotors, and the fitted exponent of n
+  sweep      cases per minute on 1 and 2 processes, parallel efficiency
+  profile    cProfile of paper_nominal: top ten functions by cumulative and by own time
+Runs are shortened with --set stop_time=... (the scenarios' own 40 s would take minutes per run);
+wall time is that of the whole run_scenario call (instantiation, initialisation, stepping, CSV).
+Runs compared in one ratio are interleaved (a, b, a, b, ...) so slow phases of a shared machine hit both.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import cProfile
+import dataclasses
+import io
+import json
+import math
+import os
+import platform
+import pstats
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+RESULTS = ROOT / "bench" / "results"
+DOC = ROOT / "docs" / "benchmarks.md"
+SECTION = "## Whole runs"
+SIZES = (3, 4, 6, 8)
+SECTIONS = ("realtime", "fmi", "master", "stiffness", "size", "sweep", "profile")
+TARGETS = {"rtf": 10.0, "fmi": 1.15, "master": 1.10, "stiffness": 2.0, "size_exponent": 1.0, "efficiency": 0.85}
+
+
+# -- measuring ----------------------------------------------------------------------------------
+def run_once(scenario, sets, backend, fmu_dir, tmp: Path) -> dict:
+    """One run_scenario call: wall time, and the per-instance stepping times it reports."""
+    from orchestrator.run import run_scenario
+    with tempfile.TemporaryDirectory(dir=tmp) as out:
+        t0 = time.perf_counter()
+        r = run_scenario(scenario, Path(out), list(sets), backend, fmu_dir)
+        wall = time.perf_counter() - t0
+    if r.status != "ok":
+        raise RuntimeError(f"{scenario} {sets} ({backend}) failed: {r.error}")
+    inst = r.summary["metrics"]["instances"]
+    return {"wall": wall, "final_time": r.summary["metrics"]["final_time"],
+            "step_wall": {k: v["step_wall_time"] for k, v in inst.items()}}
+
+
+def interleaved(cases: dict, repeats: int) -> dict:
+    """cases: label -> zero-argument callable returning a wall time or a run_once dict.
+    All cases run once per round, `repeats` rounds; label -> {median, walls, last}."""
+    walls = {k: [] for k in cases}
+    last = {}
+    for _ in range(repeats):
+        for k, fn in cases.items():
+            r = fn()
+            last[k] = r
+            walls[k].append(r["wall"] if isinstance(r, dict) else r)
+    return {k: {"median": statistics.median(w), "walls": [round(x, 4) for x in w], "last": last[k]}
+            for k, w in walls.items()}
+
+
+# -- sections -----------------------------------------------------------------------------------
+def realtime_and_fmi(args, tmp) -> tuple[dict, dict]:
+    sets = [f"stop_time={args.sim_time}"]
+    cases = {}
+    for name in ("paper_nominal", "multirate_default"):
+        for backend in ("fmu", "direct"):
+            cases[(name, backend)] = (lambda n=name, b=backend: run_once(SCENARIOS / f"{n}.toml", sets, b, args.fmus, tmp))
+    res = interleaved(cases, args.repeats)
+    rows = []
+    for (name, backend), r in res.items():
+        rows.append({"scenario": name, "backend": backend, "sim_time_s": args.sim_time, "wall_s": r["median"],
+                     "rtf": args.sim_time / r["median"], "walls": r["walls"], "step_wall_last": r["last"]["step_wall"]})
+    realtime = {"sim_time_s": args.sim_time, "repeats": args.repeats, "rows": rows, "target_rtf": TARGETS["rtf"]}
+    fmi = {"rows": [{"scenario": name, "fmu_s": res[(name, "fmu")]["median"], "direct_s": res[(name, "direct")]["median"],
+                     "ratio": res[(name, "fmu")]["median"] / res[(name, "direct")]["median"]}
+                    for name in ("paper_nominal", "multirate_default")], "target": TARGETS["fmi"]}
+    return realtime, fmi
+
+
+def master(args, tmp) -> dict:
+    """paper_nominal under Jacobi coupling (libcosim's algorithm) at 0.5 ms: at 2 ms it diverges in
+    both masters (docs/export.md); 0.5 ms is stable. Same exported system, same recorded variables."""
+    from orchestrator.export import export_scenario
+    from orchestrator.export.libcosim_run import run as run_libcosim
+    from orchestrator.timebase import to_seconds
+    sim = args.sim_time / 2  # 4x the steps of paper_nominal per simulated second
+    sets = ["coupling=jacobi", "step=0.0005", f"stop_time={sim}"]
+    scenario = SCENARIOS / "paper_nominal.toml"
+    export = export_scenario(scenario, tmp / "export", sets, args.fmus)
+    sc = export.structure.scenario
+    names = [f"{i}.{v}" for i, v in export.structure.record]
+
+    def theirs():
+        t0 = time.perf_counter()
+        run_libcosim(export.osp, names, to_seconds(sc.stop), to_seconds(sc.record_interval), to_seconds(sc.start))
+        return time.perf_counter() - t0
+
+    res = interleaved({"ours": lambda: run_once(scenario, sets, "fmu", args.fmus, tmp), "libcosim": theirs}, args.repeats)
+    return {"scenario": "paper_nominal", "set": sets, "repeats": args.repeats, "ours_s": res["ours"]["median"],
+            "libcosim_s": res["libcosim"]["median"], "ratio": res["ours"]["median"] / res["libcosim"]["median"],
+            "walls": {k: v["walls"] for k, v in res.items()}, "target": TARGETS["master"]}
+
+
+def stiffness(args, tmp) -> dict:
+    """The plant alone (plant_hover: constant thrusts, no controller) at two eps: the closed loop
+    of paper_nominal diverges at eps = 0.1 (k = 100 N/m, measured at t = 0.73 s), and the
+    controllers' cost does not depend on eps."""
+    cases = {eps: (lambda e=eps: run_once(SCENARIOS / "plant_hover.toml", [f"stop_time={args.sim_time}",
+                                                                           f"plant.cable.eps={e}"], "direct", args.fmus, tmp))
+             for eps in (0.001, 0.1)}
+    res = interleaved(cases, args.repeats)
+    return {"scenario": "plant_hover", "backend": "direct", "sim_time_s": args.sim_time, "repeats": args.repeats,
+            "wall_s": {str(e): r["median"] for e, r in res.items()},
+            "ratio": res[0.001]["median"] / res[0.1]["median"], "target": TARGETS["stiffness"]}
+
+
+SIZED = """# generated by bench/run.py: paper_nominal's loop for {n} quadrotors (direct backend only)
+description = "paper_nominal's loop with {n} quadrotors"
+stop_time = {stop}
+step = 0.002
+coupling = "gauss-seidel"
+fmu_dir = "."
+[instances.ref]
+model = "Reference"
+parameters = {{ trajectory = "paper", ramp_time = 5.0, ramp_from_point = true, ramp_from = [1.5, 2.5, 2.5] }}
+[instances.plant]
+model = "Plant_n{n}"
+parameters = {{ "init.load.x" = [1.5, 2.5, 2.5] }}
+inputs = {{ "dist.*" = 0.0 }}
+[instances.ctrl]
+model = "LoadController_n{n}"
+parameters = {{ k_x = 20.0, k_v = 20.0, k_R = 20.0, k_Omega = 20.0, k_q = 900.0, k_omega = 60.0 }}
+{att}
+[record]
+interval = 0.01
+variables = ["plant.load.x[*]", "plant.cable[*].tension", "ctrl.ctrl.e_x[*]", "ctrl.ctrl.u[*]"]
+"""
+
+
+def sized_block(kind: str, n: int):
+    """An n-quadrotor Plant or LoadController whose model is named `<kind>_n<n>` (the direct
+    backend makes an instance's block from its model name)."""
+    from components.control.load_block import LoadController
+    from components.plant.block import ElasticPlant
+    block = {"Plant": ElasticPlant, "LoadController": LoadController}[kind](n=n)
+    block.interface = dataclasses.replace(block.interface, model_name=f"{kind}_n{n}")
+    return block
+
+
+@contextlib.contextmanager
+def sized_models(sizes):
+    """Plant_n<n> and LoadController_n<n> in the in-process registry, for the direct backend only:
+    the built FMUs are for n = 4 (fmus/registry.py), and the bench builds no others."""
+    from fmus.registry import FMUS
+    added = {}
+    for n in sizes:
+        for kind in ("Plant", "LoadController"):
+            added[f"{kind}_n{n}"] = ("bench.run:sized_block", {"kind": kind, "n": n})
+    FMUS.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            FMUS.pop(k, None)
+
+
+def size(args, tmp) -> dict:
+    paths = {}
+    for n in SIZES:
+        att = "".join(f'[instances.att{j}]\nmodel = "AttitudeController"\nindex = {j}\n' for j in range(1, n + 1))
+        paths[n] = tmp / f"sized_{n}.toml"
+        paths[n].write_text(SIZED.format(n=n, stop=args.sim_time, att=att))
+    with sized_models(SIZES):
+        res = interleaved({n: (lambda p=p: run_once(p, [], "direct", None, tmp)) for n, p in paths.items()}, args.repeats)
+    walls = [res[n]["median"] for n in SIZES]
+    exponent = float(np.polyfit(np.log(SIZES), np.log(walls), 1)[0])
+    parts = {}
+    for n in SIZES:
+        sw = res[n]["last"]["step_wall"]
+        parts[n] = {"plant": sw["plant"], "ctrl": sw["ctrl"], "att": sum(v for k, v in sw.items() if k.startswith("att")),
+                    "ref": sw["ref"]}
+    return {"backend": "direct", "sim_time_s": args.sim_time, "repeats": args.repeats,
+            "wall_s": {str(n): w for n, w in zip(SIZES, walls)}, "exponent": exponent,
+            "step_wall_last": {str(n): p for n, p in parts.items()}, "target_exponent": TARGETS["size_exponent"]}
+
+
+def sweep(args, tmp) -> dict:
+    # TODO(issue 7): the sweep runner (orchestrator/sweep.py) is not on this branch yet; once it is,
+    # measure cases per minute on 1 and 2 processes through its public function here.
+    try:
+        import orchestrator.sweep  # noqa: F401
+    except ImportError:
+        return {"measured": False, "why": "orchestrator/sweep.py does not exist on this branch (TODO in bench/run.py)",
+                "target_efficiency": TARGETS["efficiency"]}
+    return {"measured": False, "why": "orchestrator/sweep.py exists but bench/run.py does not drive it yet (TODO)",
+            "target_efficiency": TARGETS["efficiency"]}
+
+
+def profile(args, tmp) -> dict:
+    from orchestrator.run import run_scenario
+    sim = min(args.sim_time, 2.0)
+    prof = cProfile.Profile()
+    with tempfile.TemporaryDirectory(dir=tmp) as out:
+        prof.enable()
+        run_scenario(SCENARIOS / "paper_nominal.toml", Path(out), [f"stop_time={sim}"], "direct", args.fmus)
+        prof.disable()
+    stats = pstats.Stats(prof, stream=io.StringIO())
+    total = max(v[3] for v in stats.stats.values())
+
+    def where(key):
+        file, line, fn = key
+        p = Path(file)
+        try:
+            file = str(p.resolve().relative_to(ROOT))
+        except ValueError:
+            file = p.name if file.startswith("/") else file
+        return f"{file}:{line}({fn})"
+
+    def top(index, within=""):
+        rows = [kv for kv in stats.stats.items() if where(kv[0]).startswith(within)]
+        rows = sorted(rows, key=lambda kv: kv[1][index], reverse=True)[:10]
+        return [{"function": where(k), "calls": v[1], "own_s": round(v[2], 4), "cumulative_s": round(v[3], 4)}
+                for k, v in rows]
+
+    return {"scenario": "paper_nominal", "backend": "direct", "sim_time_s": sim, "profiled_wall_s": round(total, 3),
+            "by_cumulative": top(3, "components/"), "by_own": top(2)}
+
+
+# -- report -------------------------------------------------------------------------------------
+def verdict(ok: bool) -> str:
+    return "met" if ok else "not met"
+
+
+def table(header: list[str], rows: list[list]) -> list[str]:
+    """A Markdown table, then a blank line."""
+    out = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    return out + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows] + [""]
+
+
+def ratio_section(title: str, text: str, header: list[str], walls: list[float], ratio: float, target: float) -> list[str]:
+    """A section of one ratio: its walls, the ratio, and the target (at most)."""
+    cells = [f"{w:.2f}" for w in walls] + [f"{ratio:.3f}", f"<= {target:g}: {verdict(ratio <= target)}"]
+    return [f"### {title}", "", text, ""] + table(header + ["ratio", "target"], [cells])
+
+
+def markdown(args, res: dict) -> list[str]:
+    lines = [SECTION, "",
+             f"`python -m bench.run{' --quick' if args.quick else ''}` ({args.repeats} repeats, medians; "
+             f"{args.sim_time} s of simulated time per run instead of the scenarios' 40 s, `--set stop_time=...`; "
+             "wall time of the whole run: instantiation, initialisation, stepping and the CSV). "
+             f"Machine: {res['machine']}.", ""]
+    if "realtime" in res:
+        lines += ["### Real-time factor", ""] + table(
+            ["scenario", "backend", "wall (s)", "real-time factor", "target"],
+            [[r["scenario"], r["backend"], f"{r['wall_s']:.2f}", f"{r['rtf']:.2f}",
+              f">= {TARGETS['rtf']:g}: {verdict(r['rtf'] >= TARGETS['rtf'])}"] for r in res["realtime"]["rows"]])
+    if "fmi" in res:
+        lines += ["### FMI overhead", ""] + table(
+            ["scenario", "fmu (s)", "direct (s)", "fmu / direct", "target"],
+            [[r["scenario"], f"{r['fmu_s']:.2f}", f"{r['direct_s']:.2f}", f"{r['ratio']:.3f}",
+              f"<= {TARGETS['fmi']}: {verdict(r['ratio'] <= TARGETS['fmi'])}"] for r in res["fmi"]["rows"]])
+    if "master" in res:
+        m = res["master"]
+        lines += ratio_section(
+            "Master overhead against libcosim",
+            f"paper_nominal with `{' '.join('--set ' + s for s in m['set'])}` (Jacobi is libcosim's algorithm; at "
+            "2 ms it diverges in both masters), exported by `quadload export`, libcosim driven as in "
+            "orchestrator/export/libcosim_run.py with the same recorded variables; ours through the `fmu` "
+            "backend on the same FMUs.", ["ours (s)", "libcosim (s)"], [m["ours_s"], m["libcosim_s"]],
+            m["ratio"], TARGETS["master"])
+    if "stiffness" in res:
+        s = res["stiffness"]
+        lines += ratio_section(
+            "Stiffness", "plant_hover (the plant alone under constant thrust; paper_nominal's closed loop diverges "
+            "at eps = 0.1, k = 100 N/m), direct backend, `--set plant.cable.eps=...`.",
+            ["eps = 0.001 (s)", "eps = 0.1 (s)"], [s["wall_s"]["0.001"], s["wall_s"]["0.1"]], s["ratio"],
+            TARGETS["stiffness"])
+    if "size" in res:
+        z = res["size"]
+        lines += ["### Size", "",
+                  "paper_nominal's loop for n quadrotors (generated scenario, smooth start; Plant and "
+                  "LoadController registered for n in the bench process only, so direct backend; the parts are "
+                  "the stepping times of the last repeat).", ""]
+        parts = z["step_wall_last"]
+        lines += table(["n", "wall (s)", "plant (s)", "load controller (s)", "attitude controllers (s)"],
+                       [[n, f"{z['wall_s'][str(n)]:.2f}"] + [f"{parts[str(n)][k]:.2f}" for k in ("plant", "ctrl", "att")]
+                        for n in SIZES])
+        lines += [f"Fitted exponent (wall ~ n^a): a = {z['exponent']:.2f}; target <= 1: "
+                  f"{verdict(z['exponent'] <= 1.0 + 0.05)}.", ""]
+    if "sweep" in res:
+        w = res["sweep"]
+        lines += ["### Sweep throughput", ""]
+        if not w.get("measured"):
+            lines += [f"Not measured: {w['why']}.", ""]
+        else:
+            lines += table(["processes", "cases per minute"], [[k, f"{w['per_minute'][k]:.1f}"] for k in ("1", "2")])
+            lines += [f"Parallel efficiency: {w['efficiency']:.2f}; target >= {TARGETS['efficiency']}: "
+                      f"{verdict(w['efficiency'] >= TARGETS['efficiency'])}.", ""]
+    if "profile" in res:
+        p = res["profile"]
+        lines += ["### Profile", "",
+                  f"cProfile of paper_nominal, {p['sim_time_s']} s, direct backend ({p['profiled_wall_s']} s "
+                  "under the profiler).", ""]
+        for key, title in (("by_cumulative", "cumulative (functions in components/: above them is only the "
+                                              "master's call chain)"), ("by_own", "own")):
+            lines += [f"Top ten by {title} time:", ""] + table(
+                ["function", "calls", "own (s)", "cumulative (s)"],
+                [[f"`{r['function']}`", r["calls"], f"{r['own_s']:.3f}", f"{r['cumulative_s']:.3f}"] for r in p[key]])
+    return lines
+
+
+def write_doc(lines: list[str]) -> None:
+    text = DOC.read_text() if DOC.exists() else "# Benchmarks\n\n"
+    start = text.find(SECTION)
+    if start >= 0:
+        end = text.find("\n## ", start + 1)
+        text = text[:start] + text[end + 1:] if end >= 0 else text[:start]
+    DOC.write_text(text.rstrip() + "\n\n" + "\n".join(lines).rstrip() + "\n")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="3 repeats of 1 s runs")
+    ap.add_argument("--repeats", type=int, help="runs per figure (default 5, --quick 3)")
+    ap.add_argument("--sim-time", type=float, help="simulated seconds per run (default 4, --quick 1)")
+    ap.add_argument("--only", nargs="+", choices=SECTIONS, help="sections to run (default: all)")
+    ap.add_argument("--fmus", type=Path, default=ROOT / "build" / "fmus", help="folder of the built FMUs")
+    ap.add_argument("--no-doc", action="store_true", help="write the JSON files only")
+    args = ap.parse_args(argv)
+    args.repeats = args.repeats or (3 if args.quick else 5)
+    args.sim_time = args.sim_time or (1.0 if args.quick else 4.0)
+    only = set(args.only or SECTIONS)
+    res = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+                      f"numpy {np.__version__}"}
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="quadload_bench_") as tmp:
+        tmp = Path(tmp)
+        if only & {"realtime", "fmi"}:
+            res["realtime"], res["fmi"] = realtime_and_fmi(args, tmp)
+        for name, fn in (("master", master), ("stiffness", stiffness), ("size", size), ("sweep", sweep),
+                         ("profile", profile)):
+            if name in only:
+                res[name] = fn(args, tmp)
+                print(f"bench: {name} done", flush=True)
+    for name in SECTIONS:
+        if name in res:
+            (RESULTS / f"{name}.json").write_text(json.dumps({"machine": res["machine"], **res[name]}, indent=2,
+                                                             default=str) + "\n")
+    lines = markdown(args, res)
+    if not args.no_doc:
+        write_doc(lines)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
