@@ -7,6 +7,24 @@ import time as clock
 from .observers import Observer
 
 
+def draw(stream, done: float, what: str, wall: float, width: int = 30, end: str = "") -> None:
+    eta = wall * (1 - done) / done if done > 0 else float("nan")
+    bar = "#" * int(done * width)
+    stream.write(f"\r[{bar:<{width}}] {what}  wall {wall:.1f} s  ETA {eta:.1f} s {end}")
+    stream.flush()
+
+
+class CaseBar:
+    """The same bar over the cases of a sweep: on_progress(sweep, done, total, failed, wall)."""
+
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+
+    def __call__(self, sweep: str, done: int, total: int, failed: int, wall: float) -> None:
+        draw(self.stream, done / total if total else 1.0, f"{sweep}: {done}/{total} cases, {failed} failed", wall,
+             end="\n" if done == total else "")
+
+
 class ProgressBar(Observer):
     def __init__(self, stream=None, width: int = 30, every: float = 0.2):
         self.stream = stream or sys.stderr
@@ -25,10 +43,7 @@ class ProgressBar(Observer):
 
     def _draw(self, time, wall):
         done = (time - self.t0) / (self.t1 - self.t0) if self.t1 > self.t0 else 1.0
-        eta = wall * (1 - done) / done if done > 0 else float("nan")
-        bar = "#" * int(done * self.width)
-        self.stream.write(f"\r[{bar:<{self.width}}] {time:.3f}/{self.t1:g} s  wall {wall:.1f} s  ETA {eta:.1f} s ")
-        self.stream.flush()
+        draw(self.stream, done, f"{time:.3f}/{self.t1:g} s", wall, self.width)
 
     def finish(self, status):
         if self.began is None:

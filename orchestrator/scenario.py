@@ -12,7 +12,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import timebase
+from . import patterns, timebase
 from .errors import ScenarioError
 from .naming import DEFAULT_INDEXED_NAMES
 
@@ -197,19 +197,36 @@ def _apply_cli(data: dict, assignments, instance_settings: dict) -> set[str]:
     instances = data.get("instances", {}) if isinstance(data.get("instances"), dict) else {}
     for text in assignments:
         key, value = parse_assignment(text)
-        head, _, rest = key.partition(".")
-        if head in instances and rest:
-            instance_settings.setdefault(head, []).append((rest, value, text))
-            continue
-        node = data
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-            if not isinstance(node, dict):
-                raise ScenarioError("--set", key, f"'{p}' is not a table")
-        node[parts[-1]] = value
-        keys.add(key)
+        for key in _for_each_instance(key, instances, text):
+            _assign(data, key, value, text, instances, instance_settings, keys)
     return keys
+
+
+def _for_each_instance(key: str, instances: dict, text: str) -> list[str]:
+    """'att*.eps' and 'instances.att*.step': one key per instance whose name matches the pattern."""
+    parts = key.split(".")
+    at = 1 if parts[0] == "instances" and len(parts) > 2 else 0
+    if len(parts) < 2 or not patterns.is_pattern(parts[at]):
+        return [key]
+    names = [n for n in instances if patterns.match(parts[at], n) is not None]
+    if not names:
+        raise ScenarioError("--set", text, f"'{parts[at]}' matches no instance; instances: {', '.join(instances)}")
+    return [".".join(parts[:at] + [n] + parts[at + 1:]) for n in names]
+
+
+def _assign(data: dict, key: str, value, text: str, instances: dict, instance_settings: dict, keys: set) -> None:
+    head, _, rest = key.partition(".")
+    if head in instances and rest:
+        instance_settings.setdefault(head, []).append((rest, value, text))
+        return
+    node = data
+    parts = key.split(".")
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise ScenarioError("--set", key, f"'{p}' is not a table")
+    node[parts[-1]] = value
+    keys.add(key)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -308,18 +325,23 @@ def _gcd(values) -> int:
     return math.gcd(*values)
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """A TOML file's table; ScenarioError naming the file when it is missing, unreadable or not TOML."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "", f"no such {what} file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ScenarioError(str(path), "", f"cannot read: {e}") from None
+    except ValueError as e:  # TOMLDecodeError, or an integer of more than 4300 digits
+        raise ScenarioError(str(path), "", f"not valid TOML: {e}") from None
+
+
 def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None) -> Scenario:
     """Read and check a scenario; `assignments` are --set KEY=VALUE texts, `fmu_dir` replaces fmu_dir."""
     path = Path(path)
     file = str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(file, "", "no such scenario file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(file, "", f"cannot read: {e}") from None
-    except ValueError as e:  # TOMLDecodeError, or an integer of more than 4300 digits
-        raise ScenarioError(file, "", f"not valid TOML: {e}") from None
+    data = read_toml(path, "scenario")
     cli: dict = {}
     cli_keys = _apply_cli(data, assignments, cli)
     top = _Table(data, "", file, cli_keys, TOP)

@@ -222,3 +222,13 @@ def test_command_line_settings(scenario_file):
     assert message.startswith("--set: gain.kk=3: ToyGain has no variable 'kk'"), message
     with pytest.raises(ScenarioError, match=r"^--set: stop_time: must be seconds"):
         load_scenario(path, ["stop_time=soon"])
+
+
+def test_command_line_settings_for_every_instance_a_pattern_names(scenario_file):
+    """'*' in the instance part: the same setting for each matching instance (how sweeps set att1..att4)."""
+    sc = load_scenario(scenario_file(LOOP), ["*.enabled=false", "instances.gain*.step=0.02", "stop_time=1"])
+    settings = {i.name: [(s.name, s.value) for s in i.settings if s.table == "--set"] for i in sc.instances}
+    assert settings == {"integrator": [("enabled", False)], "gain": [("enabled", False)]}
+    assert {i.name: i.step for i in sc.instances} == {"integrator": 10**7, "gain": 2 * 10**7}
+    with pytest.raises(ScenarioError, match=r"^--set: att\*\.eps=0\.1: 'att\*' matches no instance; instances: "):
+        load_scenario(scenario_file(LOOP), ["att*.eps=0.1"])

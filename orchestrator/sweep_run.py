@@ -1,0 +1,145 @@
+"""Run a sweep's cases in parallel, each a co-simulation of its own, keeping every finished one.
+
+Executors follow concurrent.futures: local processes by default (spawned, so no FMU library or
+interpreter state is inherited), or a Dask distributed cluster given its scheduler address
+(`Client(address).get_executor()`): an existing engine for users who outgrow one machine. A case
+runs in a temporary folder on the worker and its files come back as bytes, which this process
+writes into cases/<key>/ through a rename: a case folder exists only once complete, so a sweep
+interrupted at any point resumes by re-running exactly the cases without a folder.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import json
+import multiprocessing
+import os
+import shutil
+import tempfile
+import threading
+import time as clock
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import ScenarioError
+from .sweep import Case, Sweep
+
+CASE_FILE = "case.json"
+_one_at_a_time = threading.Lock()  # Dask may run tasks in threads; FMPy's logger and pythonfmu are process-wide
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    case: Case
+    folder: Path
+    status: str  # "ok" or "failed" (the run stopped: diverged, discarded, ...)
+    error: str | None
+    reused: bool  # finished by an earlier run of the sweep
+
+
+def run_case(base: str, assignments: tuple[str, ...], backend: str, fmu_dir: str | None) -> dict:
+    """Worker side: one co-simulation in a temporary folder -> its files (bytes), status and error."""
+    from .run import run_scenario
+    with _one_at_a_time, tempfile.TemporaryDirectory(prefix="quadload-case-") as tmp:
+        result = run_scenario(Path(base), Path(tmp), assignments, backend, Path(fmu_dir) if fmu_dir else None)
+        files = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir()) if p.is_file()}
+    return {"status": result.status, "error": result.error, "files": files}
+
+
+def _store(folder: Path, case: Case, outcome: dict) -> CaseResult:
+    tmp = folder.with_name(folder.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name, data in outcome["files"].items():
+        (tmp / name).write_bytes(data)
+    record = {"name": case.name, "labels": [[a, v] for a, v in case.labels], "set": list(case.assignments),
+              "status": outcome["status"], "error": outcome["error"]}
+    (tmp / CASE_FILE).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    shutil.rmtree(folder, ignore_errors=True)
+    os.replace(tmp, folder)
+    return CaseResult(case, folder, outcome["status"], outcome["error"], False)
+
+
+def _finished(folder: Path, case: Case) -> CaseResult | None:
+    try:
+        record = json.loads((folder / CASE_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if record.get("set") != list(case.assignments) or record.get("status") not in ("ok", "failed"):
+        return None
+    return CaseResult(case, folder, record["status"], record.get("error"), True)
+
+
+@contextlib.contextmanager
+def executor(workers: int | None = None, scheduler: str | None = None):
+    """A concurrent.futures executor: `workers` spawned processes, or the Dask cluster at `scheduler`."""
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ScenarioError("--scheduler", scheduler, "needs the package 'distributed' "
+                                "(pip install 'quadload[dask]')") from None
+        try:
+            client = Client(scheduler, timeout=30)
+        except OSError as e:
+            raise ScenarioError("--scheduler", scheduler, f"cannot reach the Dask scheduler: {e}") from None
+        try:
+            yield client.get_executor(pure=False)
+        finally:
+            client.close()
+        return
+    if workers is not None and workers < 1:
+        raise ScenarioError("--workers", str(workers), "must be a whole number >= 1")
+    pool = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
+                                  mp_context=multiprocessing.get_context("spawn"))
+    try:
+        yield pool
+    except BaseException:  # interrupted, or a case's bug: do not start what is still queued
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def check_cases(sweep: Sweep, fmu_dir: Path | None = None) -> None:
+    """Every case's scenario loads and connects (ScenarioError naming the case), before any runs."""
+    from .run import check_scenario
+    for case in sweep.cases:
+        try:
+            check_scenario(sweep.base, case.assignments, sweep.backend, fmu_dir)
+        except ScenarioError as e:
+            raise ScenarioError(str(sweep.path), f"case '{case.name}'", str(e)) from None
+
+
+def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: str | None = None,
+              fmu_dir: Path | None = None, on_progress=None, check: bool = True) -> list[CaseResult]:
+    """Run the cases of `sweep` not yet finished in out/cases/; results in the sweep's case order.
+
+    on_progress(done, total, failed, wall_seconds) is called after each case (reused ones first);
+    check=False skips checking the cases' scenarios (the caller did)."""
+    if check:
+        check_cases(sweep, fmu_dir)
+    root = Path(out) / "cases"
+    root.mkdir(parents=True, exist_ok=True)
+    results: dict[str, CaseResult] = {}
+    for case in sweep.cases:
+        found = _finished(root / case.key, case)
+        if found is not None:
+            results[case.name] = found
+    began, total = clock.monotonic(), len(sweep.cases)
+
+    def progress():
+        if on_progress is not None:
+            failed = sum(r.status != "ok" for r in results.values())
+            on_progress(len(results), total, failed, clock.monotonic() - began)
+
+    progress()
+    todo = [c for c in sweep.cases if c.name not in results]
+    if todo:
+        with executor(workers, scheduler) as ex:
+            futures = {ex.submit(run_case, str(sweep.base), c.assignments, sweep.backend,
+                                 str(fmu_dir) if fmu_dir else None): c for c in todo}
+            for f in cf.as_completed(futures):
+                case = futures[f]
+                results[case.name] = _store(root / case.key, case, f.result())
+                progress()
+    return [results[c.name] for c in sweep.cases]
