@@ -16,7 +16,7 @@ import copy
 import math
 from typing import Any
 
-from .errors import ParameterError, QuadloadError
+from .errors import NumericalError, ParameterError, QuadloadError
 from .interface import Interface
 
 
@@ -31,7 +31,9 @@ class Block:
         self.values: dict[str, Any] = {v.name: v.start for v in self.interface.variables}
         self._causality = {v.name: v.causality for v in self.interface.variables}
         self.initialized = False
+        self.stepped = False            # a step has completed: the inputs come from the sources now
         self._stale = False
+        self._told_not_yet = False      # the warning of `not_yet_valid`, once per instance
         self.warnings: list[str] = []   # drained by the host after each call (FMI log, or the master)
 
     # -- values -----------------------------------------------------------------
@@ -74,8 +76,29 @@ class Block:
         out, self.warnings = self.warnings, []
         return out
 
+    def not_yet_valid(self, problem: str | None, fallback: str) -> bool:
+        """Whether to output the fallback command because an input is not valid yet.
+
+        Until the block's first step has completed (initialisation and the step from the start
+        time), an input off its manifold (a zero cable direction, a zero matrix for a rotation) is
+        taken for a connector that no source value has reached yet: a host may start every
+        connector at 0.0 (FMPy's SSP runner does). The block then gives `fallback` and warns once.
+        After the first step the inputs are its sources' outputs, and the same problem is a
+        NumericalError. `problem` None: the inputs are valid."""
+        if problem is None:
+            return False
+        model = self.interface.model_name
+        if self.stepped:
+            raise NumericalError(f"{model}: {problem}")
+        if not self._told_not_yet:
+            self._told_not_yet = True
+            self.warn(f"{model}: {problem} before the first step completed, taken for an input not set yet; "
+                      f"{fallback} until it is valid (from the second step on, this is an error)")
+        return True
+
     # -- life cycle ---------------------------------------------------------------
     def initialize(self, start_time: float = 0.0) -> None:
+        self.stepped = False
         self.setup(start_time)
         self.initialized = True
         self._stale = self.interface.feedthrough
@@ -85,6 +108,7 @@ class Block:
             raise CallingSequenceError(f"{self.interface.model_name}: do_step before initialisation")
         self.do_step(t, h)
         self._stale = False     # do_step leaves the outputs consistent with the present inputs
+        self.stepped = True
 
     # -- to implement -------------------------------------------------------------
     def setup(self, start_time: float) -> None:
@@ -101,12 +125,13 @@ class Block:
     def get_state(self) -> dict:
         """Everything needed to resume: values and hidden state (deep copy)."""
         return copy.deepcopy({"values": self.values, "hidden": self.hidden_state(),
-                              "initialized": self.initialized})
+                              "initialized": self.initialized, "stepped": self.stepped})
 
     def set_state(self, state: dict) -> None:
         state = copy.deepcopy(state)
         self.values = state["values"]
         self.initialized = state["initialized"]
+        self.stepped = state["stepped"]
         self.restore_hidden_state(state["hidden"])
 
     def hidden_state(self) -> Any:

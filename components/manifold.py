@@ -65,6 +65,25 @@ def project_so3(M: np.ndarray) -> np.ndarray:
     return (U * D[..., None, :]) @ Vt
 
 
+# How far a rotation (max |R^T R - I|) or a unit vector (| |q| - 1 |) may drift: the plant stops
+# beyond it, and the controllers refuse inputs beyond it.
+MANIFOLD_TOL = 1e-6
+
+
+def manifold_problem(name: str, x: np.ndarray, kind: str) -> str | None:
+    """What is wrong with an input `name` meant to be a rotation (kind "R") or a unit vector
+    ("S2"), or None if it is one to MANIFOLD_TOL."""
+    x = np.asarray(x, dtype=float)
+    if kind == "R":
+        x = x.reshape(3, 3)
+        err = orthonormality_error(x)
+        if err <= MANIFOLD_TOL and np.linalg.det(x) > 0:
+            return None
+        return f"{name} is not a rotation (max |R^T R - I| = {err:.3g}, det = {np.linalg.det(x):.3g})"
+    n = float(np.linalg.norm(x))
+    return None if abs(n - 1.0) <= MANIFOLD_TOL else f"{name} is not a unit vector (norm {n:.6g})"
+
+
 def orthonormality_error(R: np.ndarray) -> float:
     """max |R^T R - I| over a stack of matrices."""
     R = np.asarray(R, dtype=float)

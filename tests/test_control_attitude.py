@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from components.control.attitude import AttitudeController, desired_attitude, log_so3
-from components.errors import ParameterError
+from components.errors import NumericalError, ParameterError
 from components.interface import mat, vec
 from components.manifold import E3, cross, expm_so3, hat, normalize, project_so3, vee
 from components.plant.params import DEFAULT_J_Q
@@ -234,3 +234,30 @@ def test_heading_along_the_thrust_axis_after_motion_stays_finite():
     assert np.allclose(hist[-1][7], E1) and all(np.all(np.isfinite(x[5])) for x in hist)
     R_d = desired_attitude(E1, E1, E1)
     assert np.allclose(R_d.T @ R_d, np.eye(3)) and np.allclose(R_d[:, 2], E1)
+
+
+def test_a_zero_attitude_in_the_first_step_is_taken_for_an_input_not_set_yet():
+    """FMPy's SSP runner starts every connector at 0.0: quad.R = 0 in the first step gives the
+    outputs for the quadrotor at its desired attitude, not turning (f = u . b3_d, M = 0 at the
+    first samples), with one warning; from the second step on it is an error."""
+    b = AttitudeController()
+    feed(b, HOVER, np.eye(3), np.zeros(3))
+    b.initialize(0.0)
+    feed(b, HOVER, np.zeros((3, 3)), np.zeros(3))
+    b.step(0.0, H)
+    assert b.get("quad.f") == pytest.approx(np.linalg.norm(HOVER), rel=1e-15)
+    assert np.array_equal(read(b, "quad.M"), np.zeros(3))
+    said = b.drain_warnings()
+    assert len(said) == 1 and "quad.R is not a rotation" in said[0]
+    with pytest.raises(NumericalError, match=r"AttitudeController: quad.R is not a rotation .*t = 0.002 s"):
+        b.step(H, H)
+
+
+def test_an_attitude_off_so3_after_the_first_step_is_an_error():
+    b = AttitudeController()
+    feed(b, HOVER, np.eye(3), np.zeros(3))
+    b.initialize(0.0)
+    b.step(0.0, H)
+    feed(b, HOVER, 1.001 * np.eye(3), np.zeros(3))
+    with pytest.raises(NumericalError, match=r"quad.R is not a rotation \(max \|R\^T R - I\| = 0.002"):
+        b.step(H, H)

@@ -9,7 +9,7 @@ from components.control.ideal import IdealLoop, plant_accelerations
 from components.control.load import LoadGains, LoadLaw, LoadState, reference_series
 from components.control.load_block import LoadController
 from components.control.reference import Reference, Trajectory
-from components.errors import ParameterError
+from components.errors import NumericalError, ParameterError
 from components.manifold import E3, cross, expm_so3, hat, normalize
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.params import PlantParams, allocation_matrix
@@ -301,3 +301,64 @@ def test_six_quadrotors_close_the_loop_exactly_too():
     tol = 1e-10 * np.max(np.abs(out["mu_d"]))
     assert np.max(np.abs(p6.m_L * (dv + p6.g * E3) - out["mu"].sum(0))) <= tol
     assert LoadController(n=6).interface["ctrl.u[6,3]"].unit == "N"
+
+
+# -- inputs not set yet at the start (FMPy's SSP runner starts every connector at 0.0) -------------
+def started_controller():
+    """A controller initialised on a plant and reference, and its input names."""
+    plant, ref, ctrl = ReducedPlant(), Reference(), LoadController()
+    plant.initialize(0.0), ref.initialize(0.0)
+    connect(ctrl, plant, ref)
+    ctrl.initialize(0.0)
+    return ctrl, [v.name for v in ctrl.interface.of("input")]
+
+
+def thrusts(ctrl) -> np.ndarray:
+    return np.array([[ctrl.get(f"ctrl.u[{j},{i}]") for i in (1, 2, 3)] for j in range(1, 5)])
+
+
+def test_inputs_still_zero_in_the_first_step_give_the_rest_command_with_one_warning():
+    ctrl, names = started_controller()
+    state = ctrl.get_state()
+    for k in names:
+        ctrl.set(k, 0.0)                                  # every connector at 0.0, as FMPy's runner starts
+    ctrl.get("ctrl.u[1,1]")                               # evaluated before the step, and in it: one warning
+    ctrl.step(0.0, 1e-3)
+    u = thrusts(ctrl)
+    # the rest command: each quadrotor carries its own weight and its share of the load's, vertically
+    assert np.allclose(u[:, :2], 0.0, rtol=0, atol=1e-12)
+    assert np.sum(u[:, 2]) == pytest.approx((P.m_L + P.n * P.m_Q) * P.g, rel=1e-12)
+    assert all(ctrl.get(f"ctrl.e_x[{i}]") == 0.0 for i in (1, 2, 3))
+    said = ctrl.drain_warnings()
+    assert len(said) == 1 and "load.R is not a rotation" in said[0] and "rest command" in said[0]
+    # from the second step on the same inputs are an error, named
+    with pytest.raises(NumericalError, match=r"LoadController: load.R is not a rotation"):
+        ctrl.step(1e-3, 1e-3)
+    # a state saved before the first step brings the start-up rule back with it
+    ctrl.set_state(state)
+    for k in names:
+        ctrl.set(k, 0.0)
+    ctrl.step(0.0, 1e-3)
+    assert np.array_equal(thrusts(ctrl), u)
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("cable[2].q[3]", -1.01, r"cable\[2\].q is not a unit vector \(norm 1.01\)"),
+    ("load.R[1,2]", 0.01, r"load.R is not a rotation"),
+    ("ref.R[3,3]", 0.0, r"ref.R is not a rotation"),
+    ("cable[1].q[1]", float("nan"), r"input cable\[1\].q\[1\] is nan"),
+])
+def test_inputs_off_their_manifold_after_the_first_step_are_errors(name, value, message):
+    ctrl, _ = started_controller()
+    ctrl.step(0.0, 1e-3)
+    ctrl.set(name, value)
+    with pytest.raises(NumericalError, match=message):
+        ctrl.step(1e-3, 1e-3)
+    assert ctrl.drain_warnings() == []
+
+
+def test_nan_is_an_error_even_in_the_first_step():
+    ctrl, _ = started_controller()
+    ctrl.set("load.v[2]", float("nan"))
+    with pytest.raises(NumericalError, match=r"input load.v\[2\] is nan"):
+        ctrl.step(0.0, 1e-3)

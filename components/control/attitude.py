@@ -7,6 +7,11 @@ R_d depends on u, whose derivatives the load controller does not provide, so Ome
 dOmega_d are backward differences of R_d at the controller's own rate, each smoothed by a
 first-order filter (time constant tau_d; 0: raw differences). The memory (last R_d, filter states,
 last thrust direction) is hidden state, returned by get_state.
+An attitude input quad.R that is not a rotation is an error from the second step on; at
+initialisation and in the first step it is taken for a connector not set yet (FMPy's SSP runner
+starts every connector at 0.0): the outputs are then the law's for the quadrotor at its desired
+attitude and not turning (f = u . b3_d, no moment but the desired rates' feedforward), with one
+warning (Block.not_yet_valid). NaN or Inf is always an error.
 """
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ import numpy as np
 from ..block import Block
 from ..errors import NumericalError, ParameterError
 from ..interface import Interface, Variable, mat, variables, vec
-from ..manifold import E3, cross, hat, normalize, vee
+from ..manifold import E3, cross, hat, manifold_problem, normalize, vee
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
 
@@ -189,6 +194,10 @@ class AttitudeController(Block):
         if self._mem["t"] is None or t != self._mem["t"]:
             self._before = self._mem
         self._mem = self._law.desired(self._before, t, u)
+        problem = manifold_problem("quad.R", R, "R")
+        if self.not_yet_valid(problem and f"{problem} (t = {t:.6g} s)",
+                              "the outputs are those for the quadrotor at its desired attitude, not turning,"):
+            R, Om = self._mem["R_d"], np.zeros(3)
         out = self._law(self._mem, u, R, Om)
         v["quad.f"] = out["f"]
         for name in ("M", "e_R", "e_Omega", "b3_d"):

@@ -2,6 +2,13 @@
 
 Direct feedthrough and no memory: `evaluate` (called by setup, by every do_step and by `get` after
 an input changed) applies the law to the inputs present, whatever time they belong to.
+
+Inputs: a NaN or Inf is always an error. A cable direction that is not a unit vector, or a load or
+reference attitude that is not a rotation, is an error from the second step on; before that (at
+initialisation and in the first step) it is taken for a connector that no value has reached yet
+(FMPy's SSP runner starts every connector at 0.0), and the outputs are the rest command: the law's
+outputs for the load at rest, level, with vertical cables, on its reference (each quadrotor's
+share of the weight, zero errors). A warning says so, once (Block.not_yet_valid).
 """
 from __future__ import annotations
 
@@ -12,6 +19,7 @@ import numpy as np
 from ..block import Block
 from ..errors import NumericalError, ParameterError
 from ..interface import Interface, Variable, mat, variables, vec
+from ..manifold import E3, manifold_problem
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
 from .load import GAIN_NAMES, LoadGains, LoadLaw, LoadState, reference_series
@@ -80,6 +88,7 @@ class LoadController(Block):
         self._q = [vec(f"cable[{j}].q") for j in js]
         self._w = [vec(f"cable[{j}].omega") for j in js]
         self._out = [(name, _names(name, shape, n)) for name, shape, _, _ in OUTPUTS]
+        self._inputs = [v.name for v in self.interface.of("input")]
 
     def law(self) -> LoadLaw:
         v = self.values
@@ -94,7 +103,16 @@ class LoadController(Block):
 
     def setup(self, start_time: float) -> None:
         self._law = self.law()
+        self._rest = self.rest_command()
         self.evaluate()
+
+    def rest_command(self) -> dict:
+        """Outputs for the load at rest, level, cables vertical, on its reference."""
+        n, zero = self.n, np.zeros(3)
+        rest = LoadState(zero, zero, np.eye(3), zero, np.tile(-E3, (n, 1)), np.zeros((n, 3)), zero, zero)
+        d = {k: zero for k in POS_NAMES + RATE_NAMES}
+        d["R"] = np.eye(3)
+        return self.output_values(self._law(rest, reference_series(d)))
 
     def do_step(self, t: float, h: float) -> None:
         self.evaluate()
@@ -110,16 +128,37 @@ class LoadController(Block):
         d["R"] = self._vec(mat("ref.R")).reshape(3, 3)
         return s, reference_series(d)
 
-    def evaluate(self) -> None:
-        s, ref = self.inputs()
-        out = self._law(s, ref)
+    def input_problem(self) -> str | None:
+        """The first input off its manifold (a NaN or Inf raises here), or None."""
+        bad = [k for k in self._inputs if not np.isfinite(self.values[k])]
+        if bad:
+            raise NumericalError(f"LoadController: input {bad[0]} is {self.values[bad[0]]}")
+        checks = [("load.R", mat("load.R"), "R"), ("ref.R", mat("ref.R"), "R")]
+        checks += [(f"cable[{j}].q", q, "S2") for j, q in enumerate(self._q, 1)]
+        for name, names, kind in checks:
+            problem = manifold_problem(name, self._vec(names), kind)
+            if problem:
+                return problem
+        return None
+
+    def output_values(self, out: dict) -> dict:
+        values = {}
         for name, names in self._out:
             x = np.ravel(out[name])
             if not np.all(np.isfinite(x)):
-                raise NumericalError(f"LoadController: ctrl.{name} is not finite; check the inputs "
-                                     "(cable directions must be unit vectors, load.R a rotation)")
-            self.values.update(zip(names, x.tolist()))
+                raise NumericalError(f"LoadController: ctrl.{name} is not finite")
+            values.update(zip(names, x.tolist()))
+        return values
+
+    def evaluate(self) -> None:
+        if self.not_yet_valid(self.input_problem(), "the outputs are the rest command (load at rest, level, "
+                              "cables vertical)"):
+            self.values.update(self._rest)
+            return
+        s, ref = self.inputs()
+        self.values.update(self.output_values(self._law(s, ref)))
 
     def restore_hidden_state(self, hidden) -> None:
         if self.initialized and not hasattr(self, "_law"):
             self._law = self.law()
+            self._rest = self.rest_command()

@@ -5,7 +5,7 @@ import numpy as np
 
 from ..block import Block
 from ..errors import NumericalError, ParameterError
-from ..manifold import orthonormality_error
+from ..manifold import MANIFOLD_TOL, orthonormality_error
 from ..interface import mat, vec
 from .cartesian import CartesianIntegrator
 from .coordinates import CoordinateIntegrator
@@ -14,8 +14,6 @@ from .mechanics import elastic_energy, kinetic_energy
 from .params import PlantParams
 from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
 
-
-MANIFOLD_TOL = 1e-6
 # Smallest internal sub-step: below it a run would take more than a million sub-steps per simulated
 # second (tens of seconds of wall time each), which looks like a hang; refuse it with the reason.
 MIN_SUBSTEP = 1e-6
