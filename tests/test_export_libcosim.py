@@ -121,17 +121,46 @@ def test_ssp_runs_in_fmpy_with_the_scenario_parameters(registered_fmus, plant_sp
 
 @needs_models(SCENARIOS / "multirate_default.toml")
 def test_osp_multirate_default_matches_jacobi(registered_fmus, tmp_path):
-    """The paper case at 1 ms / 5 ms, to 0.05 s: coupled Jacobi, the scenario's gains diverge (the
-    plant gives up at 0.076 s in ours, 0.074 s in libcosim), Gauss-Seidel is what keeps it stable."""
-    export, mine = export_and_ours(SCENARIOS / "multirate_default.toml", ["stop_time=0.05"], registered_fmus, tmp_path)
+    """The paper trajectory at 1 ms (plant, attitude) / 5 ms (load controller), smooth start, to 3 s:
+    stable coupled Jacobi too (40 s run; attitude eps_a down to 0.03, docs/export.md)."""
+    export, mine = export_and_ours(SCENARIOS / "multirate_default.toml", ["stop_time=3"], registered_fmus, tmp_path)
     d = differences(theirs(export.osp, export.structure), mine, export.structure)
-    assert report("multirate_default to 0.05 s, OSP", d) < TOL
+    report("multirate_default to 3 s, OSP, load only", {k: v for k, v in d.items() if k.startswith("plant.load.")})
+    assert report("multirate_default to 3 s, OSP", d) < TOL
+
+
+# multirate_default at one rate, 1 ms (FMPy's runner has one step size): stable coupled Jacobi
+SMOOTH_1MS = ["stop_time=2", "instances.ctrl.step=0.001", "record.interval=0.001"]
+
+
+@needs_models(SCENARIOS / "multirate_default.toml")
+def test_fmpy_ssp_differs_from_our_jacobi_run_by_its_start_only(registered_fmus, tmp_path):
+    """FMPy's runner couples as our Jacobi master but starts every connector at 0.0: the plant gets
+    no thrust in its first step, and none in its second (the attitude controllers' first step saw
+    u = 0; their quad.R = 0 and the load controller's zero inputs are taken for inputs not set yet).
+    So everything falls for 2 h: a velocity error dv = 2 h g, which the load loop e'' + k_v e' + k_x e = 0
+    turns into a position error of at most dv * max_t (e^{-a t} - e^{-b t}) / (b - a), a, b its poles."""
+    path, h = SCENARIOS / "multirate_default.toml", 0.001
+    export = export_scenario(path, tmp_path / "export", SMOOTH_1MS, registered_fmus)
+    fm = simulate_ssp(str(export.ssp), stop_time=2.0, step_size=h)
+    mine = ours(path, SMOOTH_1MS, registered_fmus, tmp_path / "ours")
+    # FMPy labels a row with its step's start; the values are those at the step's end
+    diff = max(np.max(np.abs(np.interp(mine["time"][1:], fm["time"] + h, fm[f"plant.load.x[{i}]"])
+                             - mine[f"plant.load.x[{i}]"][1:])) for i in (1, 2, 3))
+    k_x = k_v = 20.0                                              # the scenario's load gains
+    a, b = np.sort(np.roots([1.0, k_v, k_x]).real)[::-1] * -1     # 1.056 and 18.94 1/s
+    t = np.linspace(0.0, 2.0, 20001)
+    bound = 2 * h * 9.81 * np.max((np.exp(-a * t) - np.exp(-b * t)) / (b - a))
+    print(f"\nFMPy SSP vs our Jacobi run, multirate_default at 1 ms to 2 s: max |load.x| difference "
+          f"{diff:.3g} m, start-up prediction {bound:.3g} m")
+    assert 0.75 * bound <= diff <= 1.1 * bound
 
 
 @needs_models(SCENARIOS / "paper_nominal.toml")
-@pytest.mark.xfail(strict=True, reason="FMPy's runner starts every connector at 0.0 and the LoadController discards "
-                   "its first step on all-zero cable directions; and paper_nominal coupled Jacobi, as that runner "
-                   "couples, diverges (ours: plant discard at 0.068 s). Remove this mark when it passes.")
+@pytest.mark.xfail(strict=True, reason="paper_nominal (abrupt 3.4 m start, 2 ms) is not stable coupled Jacobi, as "
+                   "FMPy's runner couples: ours diverges at 0.248 s; FMPy's runner, which now runs past its start "
+                   "(docs/export.md), at 0.178 s (the plant's state, not a controller's input); with attitude eps_a = 0.06, 0.10 or 0.12, where our Jacobi run "
+                   "completes, FMPy's still diverges (0.33 s at 0.12). Remove this mark when it passes.")
 def test_fmpy_ssp_paper_nominal_load_position_mse_within_5_percent(registered_fmus, tmp_path):
     sets = ["stop_time=2.0", "record.interval=0.002"]
     export = export_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / "export", sets, registered_fmus)
