@@ -156,16 +156,23 @@ def test_fmpy_ssp_differs_from_our_jacobi_run_by_its_start_only(registered_fmus,
     assert 0.75 * bound <= diff <= 1.1 * bound
 
 
+# paper_nominal at one rate of 1 ms (FMPy's runner has one step size), attitude eps_a = 0.12: stable
+# coupled Jacobi in both masters to 3 s (so are eps_a = 0.06 and 0.20; at 2 ms both diverge)
+PAPER_1MS = ["stop_time=3.0", "step=0.001", "record.interval=0.001", "att*.eps=0.12"]
+
+
 @needs_models(SCENARIOS / "paper_nominal.toml")
-@pytest.mark.xfail(strict=True, reason="paper_nominal (abrupt 3.4 m start, 2 ms) is not stable coupled Jacobi, as "
-                   "FMPy's runner couples: ours diverges at 0.248 s; FMPy's runner, which now runs past its start "
-                   "(docs/export.md), at 0.178 s (the plant's state, not a controller's input); with attitude eps_a = 0.06, 0.10 or 0.12, where our Jacobi run "
-                   "completes, FMPy's still diverges (0.33 s at 0.12). Remove this mark when it passes.")
+@pytest.mark.xfail(strict=True, reason="paper_nominal at 1 ms to 3 s is stable in FMPy's runner and in our Jacobi run "
+                   "(eps_a = 0.06, 0.12, 0.20), but FMPy's zero connectors reach the attitude controllers' "
+                   "differentiator: the load controller's rest command, then its real one, is a jump of R_d "
+                   "and a moment kick of ~1e4 N m, and the load's start lags by up to 0.37 m (docs/export.md). "
+                   "Load-position MSE FMPy / ours (Jacobi): 0.933 at eps_a = 0.12, 1.107 at 0.20, 1.148 at 0.06, "
+                   "not within 5 %. Remove this mark when it passes.")
 def test_fmpy_ssp_paper_nominal_load_position_mse_within_5_percent(registered_fmus, tmp_path):
-    sets = ["stop_time=2.0", "record.interval=0.002"]
-    export = export_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / "export", sets, registered_fmus)
-    fm = simulate_ssp(str(export.ssp), stop_time=2.0, step_size=0.002)
-    mine = ours(SCENARIOS / "paper_nominal.toml", sets, registered_fmus, tmp_path / "ours", coupling=None)
+    h = 0.001
+    export = export_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / "export", PAPER_1MS, registered_fmus)
+    fm = simulate_ssp(str(export.ssp), stop_time=3.0, step_size=h)
+    mine = ours(SCENARIOS / "paper_nominal.toml", PAPER_1MS, registered_fmus, tmp_path / "ours")
 
     plant, ref = (next(i.name for i in export.structure.instances if i.model.name == m) for m in ("Plant", "Reference"))
 
@@ -173,5 +180,6 @@ def test_fmpy_ssp_paper_nominal_load_position_mse_within_5_percent(registered_fm
         return np.mean(sum((r[f"{plant}.load.x[{i}]"] - r[f"{ref}.ref.x[{i}]"]) ** 2 for i in (1, 2, 3)))
 
     a, b = mse(fm), mse(mine)
-    print(f"\npaper_nominal to 2 s: load-position MSE FMPy SSP {a:.6g} m^2, ours (as the scenario couples) {b:.6g} m^2")
+    print(f"\npaper_nominal at 1 ms, eps_a = 0.12, to 3 s: load-position MSE FMPy SSP {a:.6g} m^2, "
+          f"ours (Jacobi) {b:.6g} m^2, ratio {a / b:.4g}")
     assert abs(a - b) <= 0.05 * b
