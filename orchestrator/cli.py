@@ -49,6 +49,19 @@ def _figures(folder) -> None:
         print(f"{PROG}: warning: figures not written: {type(e).__name__}: {e}", file=sys.stderr)
 
 
+def _study(args) -> int:
+    import shlex
+
+    from .progress import CaseBar
+    from .study_report import study
+    command = "quadload study " + " ".join(shlex.quote(str(f)) for f in args.sweeps) + f" --out {shlex.quote(str(args.out))}" \
+        + (" --quick" if args.quick else "")
+    report = study(args.sweeps, args.out, args.quick, args.workers, args.scheduler, args.fmus, args.backend,
+                   CaseBar() if not args.quiet and sys.stderr.isatty() else None, command)
+    print(report)
+    return 0
+
+
 def _check(args) -> int:
     from .run import check_scenario
     st = check_scenario(args.scenario, args.set, args.backend, args.fmus)
@@ -133,6 +146,20 @@ def parser() -> argparse.ArgumentParser:
     _scenario_args(export, backend=False)
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder to write into")
     export.set_defaults(func=_export)
+
+    st = sub.add_parser("study", help="run sweeps and write the timescale-separation report",
+                        description="Run each sweep file's cases in parallel (finished cases are reused), analyse "
+                        "them and write DIR/report.md with a PNG and a CSV per sweep; see docs/study.md.")
+    st.add_argument("sweeps", type=Path, nargs="+", metavar="SWEEP", help="sweep file(s) (.toml)")
+    st.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the report and the cases")
+    st.add_argument("--quick", action="store_true", help="each sweep's reduced [quick] grid")
+    st.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
+    st.add_argument("--scheduler", metavar="ADDRESS", help="run the cases on this Dask distributed scheduler "
+                    "(e.g. tcp://10.0.0.5:8786) instead of local processes")
+    st.add_argument("--backend", choices=BACKENDS, help="replaces each sweep file's backend")
+    st.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.set_defaults(func=_study)
 
     info = sub.add_parser("info", help="describe an FMU", description="Print an FMU's model, feedthrough, "
                           "default experiment and variables.")

@@ -33,9 +33,9 @@ BACKENDS = ("fmu", "direct")
 TOP = {"description": "free text", "base": "base scenario file, relative to the sweep file",
        "backend": f"one of {BACKENDS} (default fmu)", "set": "table: --set key -> value, for every case",
        "grid": "table: axis -> list of values (all combinations)", "cases": "array of tables with name and set",
-       "quick": "table with set, grid, cases replacing the full ones for --quick", "study": "table: the analysis"}
+       "quick": "table with set, grid, cases, study replacing the full ones for --quick", "study": "table: the analysis"}
 CASE = {"name": "unique name of the case", "set": "table: --set key -> value"}
-QUICK = {"set": TOP["set"], "grid": TOP["grid"], "cases": TOP["cases"]}
+QUICK = {"set": TOP["set"], "grid": TOP["grid"], "cases": TOP["cases"], "study": "table of [study] keys to replace"}
 
 
 @dataclass(frozen=True)
@@ -191,4 +191,7 @@ def load_sweep(path: Path | str, quick: bool = False, backend: str | None = None
     study = data.get("study", {})
     if not isinstance(study, dict):
         raise ScenarioError(file, "study", "must be a table")
+    if quick:
+        study = {**study, **_table(file, data.get("quick", {}), "study", {k: "" for k in
+                                                                          data.get("quick", {}).get("study", {})})}
     return Sweep(path, str(data.get("description", "")), base, backend, tuple(out), study, quick)

@@ -1,0 +1,83 @@
+"""`quadload study --quick` over the shipped sweep files: the report and what it must state."""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from orchestrator.errors import ScenarioError
+from orchestrator.study import slope
+from orchestrator.study_report import study
+from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401 (fixtures)
+
+SWEEPS = ["sweep_cable_eps", "sweep_attitude_eps", "sweep_rates", "sweep_coupling", "sweep_disturbance"]
+
+
+@pytest.fixture(scope="module")
+def quick_study(registered_fmus, tmp_path_factory):  # noqa: F811
+    out = tmp_path_factory.mktemp("study")
+    report = study([SCENARIOS / f"{s}.toml" for s in SWEEPS], out, quick=True, workers=2, fmu_dir=registered_fmus)
+    return out, report.read_text(encoding="utf-8")
+
+
+def number(pattern: str, text: str) -> float:
+    m = re.search(pattern, text)
+    assert m, f"not in the report: {pattern}"
+    return float(m[1])
+
+
+def test_the_report_states_the_cable_slope_at_least_linear_as_proposition_3_bounds(quick_study):
+    _, text = quick_study
+    for group in ("position", "attitude"):
+        s = number(group + r": max deviation slope ([-\d.]+),", text)
+        assert s >= 0.9, f"{group}: slope {s}: the elastic loop does not approach the inelastic one as O(eps)"
+
+
+def test_the_report_states_the_attitude_boundary(quick_study):
+    _, text = quick_study
+    m = re.search(r"boundary: the largest att\*\.eps that still tracks is ([\d.e-]+); ([\d.e-]+) does not", text)
+    assert m, "no boundary (delta of Corollary 1) in the report"
+    assert float(m[1]) < float(m[2])
+
+
+def test_every_section_has_its_figure_table_and_measured_lines(quick_study):
+    out, text = quick_study
+    for s in SWEEPS:
+        assert (out / f"{s}.png").stat().st_size > 1000 and (out / f"{s}.csv").is_file()
+        assert f"Sweep `{s}.toml`" in text
+    for kind in ("observed order", "rate pairs track", "ultimate bound"):
+        assert kind in text
+    assert "nan" not in text.lower()
+
+
+def test_the_coupling_orders_are_fitted_from_the_errors_in_the_table(quick_study):
+    out, text = quick_study
+    rows = [line.split(",") for line in (out / "sweep_coupling.csv").read_text().splitlines()[1:]]
+    for scheme in ("gauss-seidel", "jacobi", "jacobi+linear"):
+        pts = [(float(r[1]), float(r[3])) for r in rows if r[0] == scheme and r[2] == "ok"]
+        if len(pts) < 2:
+            continue
+        fitted = slope(*zip(*pts))
+        assert f"{scheme}: observed order {fitted:.2f}" in text
+
+
+def test_a_second_run_reuses_every_case_and_writes_the_same_bytes(quick_study, registered_fmus):  # noqa: F811
+    out, text = quick_study
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    seen = []
+    study([SCENARIOS / f"{s}.toml" for s in SWEEPS], out, quick=True, workers=2, fmu_dir=registered_fmus,
+          on_progress=lambda name, done, total, failed, wall: seen.append((done, total)))
+    assert all(done == total for done, total in seen), "a finished case was run again"
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_study_table_errors_name_the_file_and_key_before_anything_runs(tmp_path, quadload):  # noqa: F811
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'base = "{SCENARIOS / "toy_loop.toml"}"\nbackend = "direct"\n[grid]\n"gain.k" = [1.0]\n'
+                     '[study]\nkind = "threshold"\naxis = "gain.kk"\nerror = "gain.y"\nafter = 0.5\ntolerance = 1.0\n')
+    rc, _, err = quadload("study", sweep, "--out", tmp_path / "out")
+    assert rc == 1 and f"{sweep}: study.axis: 'gain.kk' is not a [grid] axis; axes: gain.k" in err
+    assert not (tmp_path / "out").exists()
+    sweep.write_text(sweep.read_text().replace('kind = "threshold"', 'kind = "histogram"'))
+    with pytest.raises(ScenarioError, match=r"study\.kind: must be one of"):
+        study([sweep], tmp_path / "out")
