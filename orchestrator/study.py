@@ -254,6 +254,7 @@ def convergence(spec: _Spec, results: list[CaseResult]) -> Section:
     if not _completed(ref):
         raise spec.error("reference", f"the reference case '{ref.case.name}' did not complete: {ref.error}")
     rd = _Data(ref, spec.file)
+    tol = spec.number("tolerance", math.inf, "the largest error of a case that counts as converging")
     (g, pattern), = list(signals.items())[:1]
     groups: dict = {}
     rows = []
@@ -270,16 +271,17 @@ def convergence(spec: _Spec, results: list[CaseResult]) -> Section:
         rows.append([r.case.label(series_axis), r.case.label(axis), _why(r), err])
     findings = []
     for name, (x, y) in groups.items():
-        ok = [(a, b) for a, b in zip(x, y) if math.isfinite(b)]
-        lost = [a for a, b in zip(x, y) if not math.isfinite(b)]
+        ok = [(a, b) for a, b in zip(x, y) if b <= tol]  # NaN (did not complete) is never <= tol
+        lost = [a for a, b in zip(x, y) if not b <= tol]
         order = slope([a for a, _ in ok], [b for _, b in ok])
+        limit = f" or its error exceeded {fmt(tol)}" if math.isfinite(tol) else ""
         findings.append(f"{name}: observed order {order:.2f} (max {g} error {fmt(ok[0][1]) if ok else '-'} at "
                         f"{axis} = {fmt(ok[0][0]) if ok else '-'} to {fmt(ok[-1][1]) if ok else '-'} at "
-                        f"{fmt(ok[-1][0]) if ok else '-'})" + (f"; did not complete at {axis} = "
+                        f"{fmt(ok[-1][0]) if ok else '-'})" + (f"; the run stopped{limit} at {axis} = "
                         + ", ".join(fmt(a) for a in lost) if lost else "") + ".")
         groups[name] = {"x": x, "y": y, "order": order}
     return Section(spec.sweep, "convergence", "", "", [series_axis, axis, "run", f"max {g} error"], rows, findings,
-                   {"axis": axis, "series": groups, "signal": g, "reference": ref.case.name})
+                   {"axis": axis, "series": groups, "signal": g, "reference": ref.case.name, "tolerance": tol})
 
 
 def trend(spec: _Spec, results: list[CaseResult]) -> Section:

@@ -60,8 +60,8 @@ def _figure(section: Section, target: Path) -> None:
         ax.set_ylabel(p["yaxis"])
     elif kind == "convergence":
         for name, s in p["series"].items():
-            x = [a for a, b in zip(s["x"], s["y"]) if math.isfinite(b)]
-            y = [b for b in s["y"] if math.isfinite(b)]
+            x = [a for a, b in zip(s["x"], s["y"]) if b <= p["tolerance"]]
+            y = [b for b in s["y"] if b <= p["tolerance"]]
             if x:
                 ax.loglog(x, y, "o-", label=f"{name} (order {s['order']:.2f})")
         ax.set_xlabel(p["axis"])

@@ -15,6 +15,12 @@ from conftest import build_fmus
 from fmus.registry import FMUS
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SWEEP_FILES = sorted(SCENARIOS.glob("sweep_*.toml"))  # sweep files (docs/study.md), not scenarios
+
+
+def scenario_files() -> list[Path]:
+    """Every scenario file in scenarios/ (the sweep files there are not scenarios)."""
+    return [p for p in sorted(SCENARIOS.glob("*.toml")) if p not in SWEEP_FILES]
 
 
 @pytest.fixture(scope="session")

@@ -18,7 +18,7 @@ from orchestrator.export import export_scenario
 from orchestrator.export.osp import seconds
 from orchestrator.scenario import load_scenario
 from orchestrator.timebase import to_seconds
-from orchestrator_fixtures import quadload, registered_fmus  # noqa: F401  (fixtures)
+from orchestrator_fixtures import quadload, registered_fmus, scenario_files  # noqa: F401  (fixtures)
 from test_export_common import PLANT_SPRING, SCENARIOS, write_scenario
 
 SSD = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -31,7 +31,7 @@ OSP = {"o": "http://opensimulationplatform.com/MSMI/OSPSystemStructure"}
 def _scenarios():
     """Every scenario file whose models are registered, and the plant + spring one."""
     out = [pytest.param(None, id="plant_spring")]
-    for path in sorted(SCENARIOS.glob("*.toml")):
+    for path in scenario_files():
         missing = sorted({i.model for i in load_scenario(path).instances} - set(FMUS))
         marks = [pytest.mark.skip(reason=f"not registered in fmus/registry.py: {', '.join(missing)}")] if missing else []
         out.append(pytest.param(path, id=path.stem, marks=marks))

@@ -14,7 +14,8 @@ from conftest import ROOT
 from fmus.registry import FMUS
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
-from orchestrator_fixtures import SCENARIOS, fmi_calls, quadload, registered_fmus, scenario_file  # noqa: F401
+from orchestrator_fixtures import (SCENARIOS, fmi_calls, quadload, registered_fmus, scenario_file,  # noqa: F401
+                                  scenario_files)
 
 SHORT = {"plant_hover": ["stop_time=0.1"]}
 
@@ -152,7 +153,7 @@ def _runnable(path):
         if missing else path
 
 
-@pytest.mark.parametrize("path", [_runnable(p) for p in sorted(SCENARIOS.glob("*.toml"))], ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", [_runnable(p) for p in scenario_files()], ids=lambda p: p.stem)
 def test_every_scenario_runs_to_completion(tmp_path, registered_fmus, path):
     """Shortened to 1 s (a multiple of every step used; long enough to pass the initial transient of
     the paper cases, where an unstable rate choice diverged at 0.65 s), through the FMUs."""

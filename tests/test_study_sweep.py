@@ -16,7 +16,9 @@ from orchestrator.errors import ScenarioError
 from orchestrator.sweep import load_sweep, toml_value
 from orchestrator.sweep_run import CASE_FILE, run_sweep
 
-from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401 (fixture)
+from orchestrator.study import check_study
+from orchestrator.sweep_run import check_cases
+from orchestrator_fixtures import SCENARIOS, SWEEP_FILES, registered_fmus  # noqa: F401 (fixture)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -178,3 +180,12 @@ def test_failed_cases_are_results_too_and_are_kept(tmp_path):
     assert [r.status for r in res] == ["ok", "failed"]
     assert "instance" in res[1].error and (res[1].folder / "results.csv").stat().st_size > 0
     assert run_sweep(load_sweep(path), tmp_path / "out", workers=2)[1].reused
+
+
+@pytest.mark.parametrize("quick", [False, True], ids=["full", "quick"])
+@pytest.mark.parametrize("path", SWEEP_FILES, ids=lambda p: p.stem)
+def test_every_shipped_sweep_file_checks_with_its_cases_and_study(path, quick, registered_fmus):  # noqa: F811
+    sw = load_sweep(path, quick=quick)
+    check_study(sw)
+    check_cases(sw, registered_fmus)
+    assert len(sw.cases) >= 2
