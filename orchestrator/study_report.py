@@ -115,15 +115,19 @@ def study(sweep_files, out: Path, quick: bool = False, workers: int | None = Non
         check_study(sw)
         check_cases(sw, fmu_dir)
     out.mkdir(parents=True, exist_ok=True)
-    parts = ["# Timescale-separation study", ""]
+    head = ["# Timescale-separation study", ""]
     if command:
-        parts += ["Reproduce with:", "", "```", command, "```", ""]
+        head += ["Reproduce with (the FMUs built first: `python -m fmus.build --out build/fmus`; see docs/study.md):",
+                 "", "```", command, "```", ""]
+    summary, parts = ["## Summary", ""], []
     for sw in sweeps:
         results = run_sweep(sw, out / sw.name, workers, scheduler, fmu_dir,
                             (lambda *a, n=sw.name: on_progress(n, *a)) if on_progress else None, check=False)
         section = analyse(sw, results)
         _figure(section, out / f"{sw.name}.png")
         _table(section, out / f"{sw.name}.csv")
+        summary += [f"- {section.title}: " + " ".join(section.findings)]
         parts.append(_markdown(section, f"{sw.name}.png", f"{sw.name}.csv"))
-        (out / REPORT).write_text("\n".join(parts), encoding="utf-8")  # what is done so far survives
+        # what is done so far survives an interruption
+        (out / REPORT).write_text("\n".join(head + summary + [""] + parts), encoding="utf-8")
     return out / REPORT
