@@ -31,6 +31,7 @@ CALLS = {
     "fmi2DoStep": "doStep",
     "fmi2Terminate": "terminate",
 }
+RAW = ("fmi2GetReal", "fmi2SetReal")
 STATUSES = {"discard": 2, "error": 3, "fatal": 4}
 SPEC = re.compile(r"(?P<instance>[^.]+)\.(?P<call>\w+)(?::(?P<nth>\d+))?(?:=(?P<status>\w+))?\Z")
 
@@ -77,21 +78,28 @@ class inject:
         self.fired: list[tuple[str, str, int]] = []
         self._saved: dict[str, object] = {}
 
+    @staticmethod
+    def _target(call: str):
+        """(class, attribute) to wrap: FMU2Slave's method, or for Reals FMPy's C-call method itself,
+        which the FMU backend calls directly on value-reference arrays (fmpy's getReal goes through it)."""
+        from fmpy.fmi2 import FMU2Slave, _FMU2
+        if call in RAW:
+            return _FMU2, call
+        return FMU2Slave, CALLS[call]
+
     def __enter__(self) -> "inject":
-        from fmpy.fmi2 import FMU2Slave
         for call in {f.call for f in self.faults}:
-            method = CALLS[call]
-            self._saved[method] = FMU2Slave.__dict__.get(method)
-            setattr(FMU2Slave, method, self._wrap(call, getattr(FMU2Slave, method)))
+            cls, method = self._target(call)
+            self._saved[(cls, method)] = cls.__dict__.get(method)
+            setattr(cls, method, self._wrap(call, getattr(cls, method)))
         return self
 
     def __exit__(self, *exc) -> None:
-        from fmpy.fmi2 import FMU2Slave
-        for method, original in self._saved.items():
+        for (cls, method), original in self._saved.items():
             if original is None:
-                delattr(FMU2Slave, method)  # it was inherited
+                delattr(cls, method)  # it was inherited
             else:
-                setattr(FMU2Slave, method, original)
+                setattr(cls, method, original)
         self._saved.clear()
 
     def _due(self, instance: str, call: str) -> Fault | None:
