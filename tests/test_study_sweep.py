@@ -189,3 +189,16 @@ def test_every_shipped_sweep_file_checks_with_its_cases_and_study(path, quick, r
     check_study(sw)
     check_cases(sw, registered_fmus)
     assert len(sw.cases) >= 2
+
+
+def test_the_case_progress_bar_counts_cases_failures_and_ends_its_line():
+    import io
+
+    from orchestrator.progress import CaseBar
+    out = io.StringIO()
+    bar = CaseBar(out)
+    bar("sweep_rates", 5, 20, 1, 30.0)
+    assert "[#######" in out.getvalue() and "sweep_rates: 5/20 cases, 1 failed" in out.getvalue()
+    assert "ETA 90.0 s" in out.getvalue() and not out.getvalue().endswith("\n")  # 30 s for a quarter
+    bar("sweep_rates", 20, 20, 1, 120.0)
+    assert out.getvalue().endswith("\n")
