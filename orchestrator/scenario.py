@@ -20,6 +20,7 @@ COUPLINGS = ("gauss-seidel", "jacobi")
 EXTRAPOLATIONS = ("hold", "linear")
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
+FILE_VARIABLE = re.compile(r"(\A|[._])file\Z")  # its string value is a path (see _file_value)
 
 TOP = {
     "description": "free text", "start_time": "seconds (default 0)", "stop_time": "seconds",
@@ -249,8 +250,18 @@ def _settings(t: _Table, table: str) -> list[Setting]:
         for n, x in _expand(name, value):
             if not _scalar_ok(x):
                 raise t.error(table, name, f"must be a number, boolean, string or array of them, got {x!r}")
-            out.append(Setting(n, x, table, t.origin(table, name), t.path(table, name)))
+            where = t.origin(table, name)
+            out.append(Setting(n, _file_value(where, t.file, n, x), table, where, t.path(table, name)))
     return out
+
+
+def _file_value(where: str, file: str, name: str, value):
+    """A string for a variable named 'file' or '....file' (e.g. 'table.file') is a path: relative to the scenario
+    file when it is written there (on the command line, --set, to the working directory)."""
+    if not (FILE_VARIABLE.search(name) and isinstance(value, str) and value) or where != file:
+        return value
+    path = Path(value)
+    return value if path.is_absolute() else str((Path(file).parent / path).resolve())
 
 
 def _instances(top: _Table, default_step: int | None, cli: dict) -> list[InstanceSpec]:

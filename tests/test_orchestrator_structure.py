@@ -232,3 +232,20 @@ def test_command_line_settings_for_every_instance_a_pattern_names(scenario_file)
     assert {i.name: i.step for i in sc.instances} == {"integrator": 10**7, "gain": 2 * 10**7}
     with pytest.raises(ScenarioError, match=r"^--set: att\*\.eps=0\.1: 'att\*' matches no instance; instances: "):
         load_scenario(scenario_file(LOOP), ["att*.eps=0.1"])
+
+
+def test_a_relative_file_in_a_scenario_is_found_next_to_the_scenario(scenario_file, tmp_path, monkeypatch):
+    """'table.file = "wind.csv"' means the file beside the scenario, wherever the run starts from;
+    on the command line (--set) a relative path is the user's, relative to the working directory."""
+    path = scenario_file('stop_time = 1.0\nstep = 0.01\n[instances.dist]\nmodel = "Disturbance"\n'
+                         'parameters = { profile = "table", "table.file" = "wind.csv" }\n')
+    monkeypatch.chdir(tmp_path.parent)
+    value = {s.name: s.value for s in load_scenario(path).instance("dist").settings}["table.file"]
+    assert value == str(tmp_path / "wind.csv")
+    cli = load_scenario(path, ["dist.table.file=gust.csv"]).instance("dist").settings
+    assert [s.value for s in cli if s.name == "table.file"] == [str(tmp_path / "wind.csv"), "gust.csv"]
+    (tmp_path / "wind.csv").write_text("time,F1,F2,F3,M1,M2,M3\n0,1,2,3,0,0,0\n1,1,2,3,0,0,0\n")
+    from orchestrator.run import run_scenario
+    r = run_scenario(path, tmp_path / "out", ["record.variables=['dist.dist.F[2]']"], "direct")
+    assert r.status == "ok", r.error
+    assert r.csv.read_text().splitlines()[-1].endswith(",2.0")
