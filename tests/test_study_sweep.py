@@ -119,10 +119,13 @@ def test_local_processes_and_a_dask_local_cluster_give_identical_results(tmp_pat
 
 
 def _sweep_in_subprocess(path: Path, out: Path) -> subprocess.Popen:
+    # A shell's background job inherits SIGINT ignored (and Python keeps it so): give Ctrl-C back.
     code = textwrap.dedent(f"""
+        import signal
         from orchestrator.sweep import load_sweep
         from orchestrator.sweep_run import run_sweep
         if __name__ == "__main__":
+            signal.signal(signal.SIGINT, signal.default_int_handler)
             run_sweep(load_sweep({str(path)!r}), {str(out)!r}, workers=1)
         """)
     script = out.parent / "interrupt_me.py"
@@ -131,14 +134,16 @@ def _sweep_in_subprocess(path: Path, out: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
-def test_an_interrupted_sweep_resumes_without_recomputing_finished_cases(tmp_path):
+@pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "killed"])
+def test_an_interrupted_sweep_resumes_without_recomputing_finished_cases(tmp_path, how):
+    """Ctrl-C (SIGINT to the process group), or the whole group killed outright (a crash)."""
     path = paper_sweep(tmp_path, 0.6, (0.1, 0.05, 0.02, 0.01), "direct", reduced=False)
     sw, out = load_sweep(path), tmp_path / "out"
     proc = _sweep_in_subprocess(path, out)
     deadline = time.monotonic() + 120
     while not any((out / "cases").glob(f"*/{CASE_FILE}")) and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C does: the whole process group
+        time.sleep(0.02)
+    os.killpg(proc.pid, how)
     proc.wait(60)
     finished = {p.parent.name: p.stat().st_mtime_ns for p in (out / "cases").glob(f"*/{CASE_FILE}")}
     assert 1 <= len(finished) < len(sw.cases), "the interruption came after every case or before any"
