@@ -8,6 +8,8 @@ Writes bench/results/<section>.json and the "Whole runs" section of docs/benchma
 alone" section is bench/plant_bench.py's). Sections:
   realtime   real-time factor (simulated s per wall s) of paper_nominal and multirate_default
   fmi        FMI overhead: the same runs with backend `fmu` over backend `direct`
+  floor      the FMI calls' own cost per step (slope of wall against simulated time, fmu - direct) and
+             the real-time factor it leaves to any FMU run of paper_nominal
   master     our master over libcosim (libcosimpy) on the same FMUs, rates and coupling (Jacobi)
   stiffness  wall time at plant cable.eps = 0.001 over cable.eps = 0.1
   size       wall time for n = 3, 4, 6, 8 quadrotors, and the fitted exponent of n
@@ -42,7 +44,7 @@ RESULTS = ROOT / "bench" / "results"
 DOC = ROOT / "docs" / "benchmarks.md"
 SECTION = "## Whole runs"
 SIZES = (3, 4, 6, 8)
-SECTIONS = ("realtime", "fmi", "master", "stiffness", "size", "sweep", "profile")
+SECTIONS = ("realtime", "fmi", "floor", "master", "stiffness", "size", "sweep", "profile")
 TARGETS = {"rtf": 10.0, "fmi": 1.15, "master": 1.10, "stiffness": 2.0, "size_exponent": 1.0, "efficiency": 0.85}
 
 
@@ -92,6 +94,21 @@ def realtime_and_fmi(args, tmp) -> tuple[dict, dict]:
                      "ratio": res[(name, "fmu")]["median"] / res[(name, "direct")]["median"]}
                     for name in ("paper_nominal", "multirate_default")], "target": TARGETS["fmi"]}
     return realtime, fmi
+
+
+def floor(args, tmp) -> dict:
+    """The FMI calls' own cost per communication step: the slope of wall time against simulated time,
+    fmu minus direct (paper_nominal, 2 ms), so start-up drops out; it bounds the real-time factor of
+    any FMU run of the scenario, however cheap the components."""
+    short, long_ = max(0.5, args.sim_time / 4), args.sim_time
+    cases = {(b, t): (lambda b=b, t=t: run_once(SCENARIOS / "paper_nominal.toml", [f"stop_time={t}"], b, args.fmus, tmp))
+             for b in ("fmu", "direct") for t in (short, long_)}
+    res = interleaved(cases, args.repeats)
+    step, steps = 0.002, round((long_ - short) / 0.002)
+    per = {b: (res[(b, long_)]["median"] - res[(b, short)]["median"]) / steps for b in ("fmu", "direct")}
+    fmi = per["fmu"] - per["direct"]
+    return {"scenario": "paper_nominal", "step_s": step, "sim_times_s": [short, long_], "repeats": args.repeats,
+            "per_step_s": per, "fmi_per_step_s": fmi, "rtf_bound": step / fmi if fmi > 0 else None}
 
 
 def master(args, tmp) -> dict:
@@ -305,6 +322,16 @@ def markdown(args, res: dict) -> list[str]:
             ["scenario", "fmu (s)", "direct (s)", "fmu / direct", "target"],
             [[r["scenario"], f"{r['fmu_s']:.2f}", f"{r['direct_s']:.2f}", f"{r['ratio']:.3f}",
               f"<= {TARGETS['fmi']}: {verdict(r['ratio'] <= TARGETS['fmi'])}"] for r in res["fmi"]["rows"]])
+    if "floor" in res:
+        f = res["floor"]
+        bound = f"{f['rtf_bound']:.1f}" if f["rtf_bound"] else "-"
+        lines += ["### What the FMI calls alone cost", "",
+                  f"paper_nominal (7 instances, 2 ms) at {f['sim_times_s'][0]:g} s and {f['sim_times_s'][1]:g} s; the "
+                  "slope of wall time against simulated time per communication step (start-up drops out).", ""]
+        lines += table(["fmu (us per step)", "direct (us per step)", "FMI calls (us per step)",
+                        "real-time factor bound of any FMU run"],
+                       [[f"{f['per_step_s']['fmu'] * 1e6:.0f}", f"{f['per_step_s']['direct'] * 1e6:.0f}",
+                         f"{f['fmi_per_step_s'] * 1e6:.0f}", bound]])
     if "master" in res:
         m = res["master"]
         lines += ratio_section(
@@ -386,7 +413,7 @@ def main(argv=None):
         tmp = Path(tmp)
         if only & {"realtime", "fmi"}:
             res["realtime"], res["fmi"] = realtime_and_fmi(args, tmp)
-        for name, fn in (("master", master), ("stiffness", stiffness), ("size", size), ("sweep", sweep),
+        for name, fn in (("floor", floor), ("master", master), ("stiffness", stiffness), ("size", size), ("sweep", sweep),
                          ("profile", profile)):
             if name in only:
                 res[name] = fn(args, tmp)
