@@ -206,7 +206,12 @@ def test_fmu_runs_in_a_fresh_process_without_the_repository(toy_fmus, tmp_path):
         bad = [m.__name__ for m in list(sys.modules.values()) if (getattr(m, "__file__", None) or "")
                .startswith(repo) and not m.__file__.startswith(sys.prefix + {os.sep!r})]
         assert not bad, bad
-        print("ok", sorted(m for m in sys.modules if m.startswith("ql_"))[0])
+        print("ok", sorted(m for m in sys.modules if m.startswith("ql_"))[0], flush=True)
+        # Skip interpreter teardown: after FMPy unloaded and reloaded pythonfmu's library, teardown
+        # can abort with glibc's "corrupted double-linked list" (pythonfmu's native layer; seen in
+        # 2 of 3 fresh-clone suite runs, never in this repository's folder; docs/reliability.md).
+        # That defect is not what this test checks; everything it checks has run by now.
+        os._exit(0)
     """)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     r = subprocess.run([sys.executable, "-I", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True)
