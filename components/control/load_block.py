@@ -89,11 +89,18 @@ class LoadController(Block):
         self._w = [vec(f"cable[{j}].omega") for j in js]
         self._out = [(name, _names(name, shape, n)) for name, shape, _, _ in OUTPUTS]
         self._all_out = [x for _, names in self._out for x in names]
-        self._load_names = [vec("load.x"), vec("load.v"), mat("load.R"), vec("load.Omega"), vec("load.a"),
-                            vec("load.dOmega")]
-        self._ref_names = [(k, vec(f"ref.{k}")) for k in POS_NAMES + RATE_NAMES]
-        self._ref_R = mat("ref.R")
+        # every input is read once per evaluate into one array; these are the groups' positions in it
         self._inputs = [v.name for v in self.interface.of("input")]
+        at = {name: i for i, name in enumerate(self._inputs)}
+
+        def index(names):
+            return np.array([at[x] for x in names])
+        self._load_idx = [index(names) for names in (vec("load.x"), vec("load.v"), mat("load.R"), vec("load.Omega"),
+                                                     vec("load.a"), vec("load.dOmega"))]
+        self._q_idx = np.array([index(q) for q in self._q])
+        self._w_idx = np.array([index(w) for w in self._w])
+        self._ref_idx = [(k, index(vec(f"ref.{k}"))) for k in POS_NAMES + RATE_NAMES]
+        self._ref_R_idx = index(mat("ref.R"))
 
     def law(self) -> LoadLaw:
         v = self.values
@@ -122,29 +129,26 @@ class LoadController(Block):
     def do_step(self, t: float, h: float) -> None:
         self.evaluate()
 
-    def _vec(self, names) -> np.ndarray:
-        return np.array([self.values[k] for k in names], dtype=float)
-
     def inputs(self) -> tuple[LoadState, dict]:
-        x, v, R, Om, a, dOm = (self._vec(names) for names in self._load_names)
-        s = LoadState(x, v, R.reshape(3, 3), Om, np.array([self._vec(x) for x in self._q]),
-                      np.array([self._vec(x) for x in self._w]), a, dOm)
-        d = {k: self._vec(names) for k, names in self._ref_names}
-        d["R"] = self._vec(self._ref_R).reshape(3, 3)
-        return s, reference_series(d)
+        """The load state and the reference's raw values (NaN or Inf: NumericalError naming the input)."""
+        v = self.values
+        u = np.array([v[k] for k in self._inputs], dtype=float)
+        finite = np.isfinite(u)
+        if not finite.all():
+            bad = self._inputs[int(np.argmin(finite))]
+            raise NumericalError(f"LoadController: input {bad} is {v[bad]}")
+        x, vel, R, Om, a, dOm = (u[i] for i in self._load_idx)
+        s = LoadState(x, vel, R.reshape(3, 3), Om, u[self._q_idx], u[self._w_idx], a, dOm)
+        d = {k: u[i] for k, i in self._ref_idx}
+        d["R"] = u[self._ref_R_idx].reshape(3, 3)
+        return s, d
 
-    def input_problem(self) -> str | None:
-        """The first input off its manifold (a NaN or Inf raises here), or None."""
-        bad = [k for k in self._inputs if not np.isfinite(self.values[k])]
-        if bad:
-            raise NumericalError(f"LoadController: input {bad[0]} is {self.values[bad[0]]}")
-        checks = [("load.R", mat("load.R"), "R"), ("ref.R", mat("ref.R"), "R")]
-        checks += [(f"cable[{j}].q", q, "S2") for j, q in enumerate(self._q, 1)]
-        for name, names, kind in checks:
-            problem = manifold_problem(name, self._vec(names), kind)
-            if problem:
-                return problem
-        return None
+    @staticmethod
+    def input_problem(s: LoadState, d: dict) -> str | None:
+        """The first input off its manifold, or None."""
+        checks = [("load.R", s.R, "R"), ("ref.R", d["R"], "R")]
+        checks += [(f"cable[{j}].q", q, "S2") for j, q in enumerate(s.q, 1)]
+        return next((p for p in (manifold_problem(*c) for c in checks) if p), None)
 
     def output_values(self, out: dict) -> dict:
         parts = [np.ravel(out[name]) for name, _ in self._out]
@@ -155,12 +159,12 @@ class LoadController(Block):
         return dict(zip(self._all_out, x.tolist()))
 
     def evaluate(self) -> None:
-        if self.not_yet_valid(self.input_problem(), "the outputs are the rest command (load at rest, level, "
+        s, d = self.inputs()
+        if self.not_yet_valid(self.input_problem(s, d), "the outputs are the rest command (load at rest, level, "
                               "cables vertical)"):
             self.values.update(self._rest)
             return
-        s, ref = self.inputs()
-        self.values.update(self.output_values(self._law(s, ref)))
+        self.values.update(self.output_values(self._law(s, reference_series(d))))
 
     def restore_hidden_state(self, hidden) -> None:
         if self.initialized and not hasattr(self, "_law"):
