@@ -63,8 +63,12 @@ class _Spec:
             raise self.error(key, f"must be {what}, got {value!r}")
         return float(value)
 
-    def axis(self, key="axis") -> str:
-        name = self.get(key, (str,), what="a [grid] axis of this sweep")
+    def axis(self, key="axis", name=None) -> str:
+        """The [grid] axis named by `key` (or `name`, an entry of `key`'s list)."""
+        if name is None:
+            name = self.get(key, (str,), what="a [grid] axis of this sweep")
+        elif not isinstance(name, str):
+            raise self.error(key, f"must name [grid] axes, got {name!r}")
         if not any(name == a for c in self.sweep.cases for a, _ in c.labels):
             axes = sorted({a for c in self.sweep.cases for a, _ in c.labels})
             raise self.error(key, f"'{name}' is not a [grid] axis; axes: {', '.join(axes) or 'none'}")
@@ -76,6 +80,49 @@ class _Spec:
         if not value or not all(isinstance(v, str) for v in value.values()):
             raise self.error(key, "must be a pattern or a table name -> pattern")
         return value
+
+
+KEYS = {"deviation": ("axis", "signals", "reference"), "threshold": ("axis", "error", "after", "tolerance"),
+        "heatmap": ("axes", "error", "after", "tolerance"), "convergence": ("axis", "series", "signals", "reference"),
+        "trend": ("axis", "error", "after")}
+
+
+def _options(spec: _Spec, kind: str) -> dict:
+    """The [study] keys an analysis of `kind` reads, checked (the one place they are read)."""
+    need, o = KEYS[kind], {}
+    for key in ("axis", "series"):
+        if key in need:
+            o[key] = spec.axis(key)
+    if "axes" in need:
+        axes = spec.get("axes", (list,), what="two [grid] axes, [rows, columns]")
+        if len(axes) != 2:
+            raise spec.error("axes", f"must name two [grid] axes, got {axes!r}")
+        o["axes"] = [spec.axis("axes", a) for a in axes]
+    if "signals" in need:
+        o["signals"] = spec.signals()
+        if kind == "convergence" and len(o["signals"]) != 1:
+            raise spec.error("signals", "must name one signal group (the error whose order is fitted)")
+    if "reference" in need:
+        o["reference"] = spec.sweep.case(spec.get("reference", (str,), what="the name of the reference case")).name
+    if "error" in need:
+        o["error"] = spec.get("error", (str,), what="a pattern of error signals ('ctrl.ctrl.e_x[*]')")
+    if "after" in need:
+        o["after"] = spec.number("after", what="seconds after which the error is judged")
+    if "tolerance" in need:
+        o["tolerance"] = spec.number("tolerance", what="the largest max |error| after `after` that counts as tracking")
+    elif kind == "convergence":  # optional: errors above it count as unstable
+        o["tolerance"] = spec.number("tolerance", what="the largest error of a converging case") \
+            if "tolerance" in spec.data else math.inf
+    if kind == "deviation":
+        o["expected"] = spec.data.get("expected_slope")
+    return o
+
+
+def _reference(spec: _Spec, results: list[CaseResult], name: str) -> "_Data":
+    ref = next(r for r in results if r.case.name == name)
+    if not _completed(ref):
+        raise spec.error("reference", f"the reference case '{name}' did not complete: {ref.error}")
+    return _Data(ref, spec.file)
 
 
 # -- reading results ---------------------------------------------------------------------------
@@ -144,15 +191,9 @@ def _why(r: CaseResult) -> str:
 
 
 # -- the analyses ------------------------------------------------------------------------------
-def deviation(spec: _Spec, results: list[CaseResult]) -> Section:
-    axis, signals = spec.axis(), spec.signals()
-    ref_case = spec.sweep.case(spec.get("reference", (str,), what="the name of the reference case"))
-    expected = spec.data.get("expected_slope")
-    by = {r.case.name: r for r in results}
-    ref = by[ref_case.name]
-    if not _completed(ref):
-        raise spec.error("reference", f"the reference case '{ref.case.name}' did not complete: {ref.error}")
-    rd = _Data(ref, spec.file)
+def deviation(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
+    axis, signals, expected = o["axis"], o["signals"], o["expected"]
+    rd = _reference(spec, results, o["reference"])
     rows, series = [], {g: ([], [], []) for g in signals}
     for r in sorted((r for r in results if r.case.label(axis) is not None), key=lambda r: r.case.label(axis)):
         row = [r.case.label(axis), _why(r)]
@@ -177,13 +218,11 @@ def deviation(spec: _Spec, results: list[CaseResult]) -> Section:
         series[g] = {"x": x, "max": mx, "rms": rms, "slope_max": s_max, "slope_rms": s_rms}
     columns = [axis, "run"] + [f"{g} {m}" for g in signals for m in ("max", "RMS")]
     return Section(spec.sweep, "deviation", "", "", columns, rows, findings,
-                   {"axis": axis, "series": series, "reference": ref.case.name})
+                   {"axis": axis, "series": series, "reference": o["reference"]})
 
 
-def threshold(spec: _Spec, results: list[CaseResult]) -> Section:
-    axis, error = spec.axis(), spec.get("error", (str,), what="a pattern of error signals ('ctrl.ctrl.e_x[*]')")
-    after, tol = spec.number("after", what="seconds after which the error is judged"), spec.number(
-        "tolerance", what="the largest max |error| after `after` that counts as tracking")
+def threshold(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
+    axis, error, after, tol = o["axis"], o["error"], o["after"], o["tolerance"]
     rows, points = [], []
     for r in sorted((r for r in results if r.case.label(axis) is not None), key=lambda r: r.case.label(axis)):
         mse, mx, rms = _tracking(_Data(r, spec.file), error, after) if _completed(r) else (math.nan,) * 3
@@ -209,13 +248,8 @@ def threshold(spec: _Spec, results: list[CaseResult]) -> Section:
                    {"axis": axis, "points": points, "tolerance": tol, "boundary": (good, bad)})
 
 
-def heatmap(spec: _Spec, results: list[CaseResult]) -> Section:
-    axes = spec.get("axes", (list,), what="two [grid] axes, [rows, columns]")
-    if len(axes) != 2:
-        raise spec.error("axes", f"must name two [grid] axes, got {axes!r}")
-    ya, xa = (_Spec.axis(_Proxy(spec, a), "a") for a in axes)
-    error = spec.get("error", (str,), what="a pattern of error signals")
-    after, tol = spec.number("after", what="seconds"), spec.number("tolerance", what="metres")
+def heatmap(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
+    (ya, xa), error, after, tol = o["axes"], o["error"], o["after"], o["tolerance"]
     results = [r for r in results if r.case.label(xa) is not None and r.case.label(ya) is not None]
     xs = sorted({r.case.label(xa) for r in results})
     ys = sorted({r.case.label(ya) for r in results})
@@ -238,24 +272,10 @@ def heatmap(spec: _Spec, results: list[CaseResult]) -> Section:
                    rows, findings, {"x": xs, "y": ys, "xaxis": xa, "yaxis": ya, "mse": mse, "stable": stable})
 
 
-class _Proxy(_Spec):
-    """Reads one name as if it were the key `a` (so heat-map axes get the same checks as `axis`)."""
-
-    def __init__(self, spec: _Spec, name):
-        self.sweep, self.file, self.data = spec.sweep, spec.file, {"a": name}
-
-    def error(self, key, message):
-        return ScenarioError(self.file, "study.axes", message)
-
-
-def convergence(spec: _Spec, results: list[CaseResult]) -> Section:
-    axis, series_axis, signals = spec.axis(), spec.axis("series"), spec.signals()
-    ref = {r.case.name: r for r in results}[spec.sweep.case(spec.get("reference", (str,), what="a case name")).name]
-    if not _completed(ref):
-        raise spec.error("reference", f"the reference case '{ref.case.name}' did not complete: {ref.error}")
-    rd = _Data(ref, spec.file)
-    tol = spec.number("tolerance", math.inf, "the largest error of a case that counts as converging")
-    (g, pattern), = list(signals.items())[:1]
+def convergence(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
+    axis, series_axis, tol = o["axis"], o["series"], o["tolerance"]
+    rd = _reference(spec, results, o["reference"])
+    (g, pattern), = o["signals"].items()
     groups: dict = {}
     rows = []
     for r in sorted((r for r in results if r.case.label(axis) is not None),
@@ -281,12 +301,11 @@ def convergence(spec: _Spec, results: list[CaseResult]) -> Section:
                         + ", ".join(fmt(a) for a in lost) if lost else "") + ".")
         groups[name] = {"x": x, "y": y, "order": order}
     return Section(spec.sweep, "convergence", "", "", [series_axis, axis, "run", f"max {g} error"], rows, findings,
-                   {"axis": axis, "series": groups, "signal": g, "reference": ref.case.name, "tolerance": tol})
+                   {"axis": axis, "series": groups, "signal": g, "reference": o["reference"], "tolerance": tol})
 
 
-def trend(spec: _Spec, results: list[CaseResult]) -> Section:
-    axis, error = spec.axis(), spec.get("error", (str,), what="a pattern of error signals")
-    after = spec.number("after", what="seconds after which the ultimate bound is measured")
+def trend(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
+    axis, error, after = o["axis"], o["error"], o["after"]
     rows, x, y = [], [], []
     for r in sorted((r for r in results if r.case.label(axis) is not None), key=lambda r: r.case.label(axis)):
         mse, mx, rms = _tracking(_Data(r, spec.file), error, after) if _completed(r) else (math.nan,) * 3
@@ -309,12 +328,17 @@ ANALYSES = {"deviation": deviation, "threshold": threshold, "heatmap": heatmap, 
             "trend": trend}
 
 
-def analyse(sweep: Sweep, results: list[CaseResult]) -> Section:
-    spec = _Spec(sweep)
+def _kind(spec: _Spec) -> str:
     kind = spec.get("kind", (str,), what=f"one of {KINDS}")
     if kind not in ANALYSES:
         raise spec.error("kind", f"must be one of {KINDS}, got {kind!r}")
-    section = ANALYSES[kind](spec, results)
+    return kind
+
+
+def analyse(sweep: Sweep, results: list[CaseResult]) -> Section:
+    spec = _Spec(sweep)
+    kind = _kind(spec)
+    section = ANALYSES[kind](spec, _options(spec, kind), results)
     section.title = str(sweep.study.get("title", sweep.description or sweep.name))
     section.text = str(sweep.study.get("text", ""))
     return section
@@ -323,25 +347,4 @@ def analyse(sweep: Sweep, results: list[CaseResult]) -> Section:
 def check_study(sweep: Sweep) -> None:
     """The [study] table's form, before any case runs (names of signals are checked on the results)."""
     spec = _Spec(sweep)
-    kind = spec.get("kind", (str,), what=f"one of {KINDS}")
-    if kind not in ANALYSES:
-        raise spec.error("kind", f"must be one of {KINDS}, got {kind!r}")
-    if kind in ("deviation", "threshold", "convergence", "trend"):
-        spec.axis()
-    if kind in ("deviation", "convergence"):
-        spec.sweep.case(spec.get("reference", (str,), what="the name of the reference case"))
-        spec.signals()
-    if kind == "convergence":
-        spec.axis("series")
-    if kind in ("threshold", "heatmap", "trend"):
-        spec.get("error", (str,), what="a pattern of error signals ('ctrl.ctrl.e_x[*]')")
-        spec.number("after", what="seconds")
-    if kind in ("threshold", "heatmap"):
-        spec.number("tolerance", what="metres")
-    if kind == "heatmap":
-        axes = spec.get("axes", (list,), what="two [grid] axes, [rows, columns]")
-        if len(axes) != 2:
-            raise spec.error("axes", f"must name two [grid] axes, got {axes!r}")
-        for a in axes:
-            _Spec.axis(_Proxy(spec, a), "a")
-
+    _options(spec, _kind(spec))

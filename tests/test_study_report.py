@@ -81,3 +81,21 @@ def test_study_table_errors_name_the_file_and_key_before_anything_runs(tmp_path,
     sweep.write_text(sweep.read_text().replace('kind = "threshold"', 'kind = "histogram"'))
     with pytest.raises(ScenarioError, match=r"study\.kind: must be one of"):
         study([sweep], tmp_path / "out")
+
+
+def test_convergence_of_the_toy_loop_is_first_order_without_a_tolerance(tmp_path):
+    """x' = -x coupled at step h (Gauss-Seidel, held input) is explicit Euler: x_n = (1 - h)^n, whose
+    error at fixed t is first order in h; the fitted order must say 1 (no `tolerance`: every case counts)."""
+    sweep = tmp_path / "conv.toml"
+    sweep.write_text(f'base = "{SCENARIOS / "toy_loop.toml"}"\nbackend = "direct"\n'
+                     '[set]\n"record.interval" = 0.04\n[grid]\nscheme = [{ value = "gs", coupling = "gauss-seidel" }]\n'
+                     'step = [0.04, 0.02, 0.01, 0.005]\n[[cases]]\nname = "fine"\nset = { step = 0.0003125 }\n'
+                     '[study]\nkind = "convergence"\naxis = "step"\nseries = "scheme"\nreference = "fine"\n'
+                     'signals = { x = "integrator.x" }\n')
+    text = study([sweep], tmp_path / "out", workers=1).read_text()
+    order = number(r"gs: observed order ([\d.]+)", text)
+    assert abs(order - 1.0) < 0.05, order
+    sweep.write_text(sweep.read_text().replace('signals = { x = "integrator.x" }',
+                                               'signals = { x = "integrator.x", y = "gain.y" }'))
+    with pytest.raises(ScenarioError, match=r"study\.signals: must name one signal group"):
+        study([sweep], tmp_path / "out2", workers=1)
