@@ -65,7 +65,10 @@ def _git(root: Path) -> dict:
         return r.stdout.strip() if r.returncode == 0 else None
     try:
         commit = git("rev-parse", "HEAD")
-        return {"commit": commit, "dirty": bool(git("status", "--porcelain")) if commit else None}
+        # --no-optional-locks: a plain status refreshes the index under .git/index.lock, so runs of a
+        # sweep (in parallel) would make the user's own git commands fail with "index.lock exists"
+        dirty = git("--no-optional-locks", "status", "--porcelain")
+        return {"commit": commit, "dirty": bool(dirty) if commit else None}
     except (OSError, subprocess.SubprocessError):
         return {"commit": None, "dirty": None}
 
