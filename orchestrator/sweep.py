@@ -122,13 +122,15 @@ def _axis(file: str, name: str, values) -> list[tuple[object, list[str]]]:
     return out
 
 
-def _table(file: str, data: dict, key: str, allowed: dict) -> dict:
+def _table(file: str, data: dict, key: str, allowed: dict | None = None, within: str = "") -> dict:
+    """data[key] (default {}), a table; with `allowed`, of those keys only. `within`: its parent's key."""
+    where = f"{within}.{key}" if within else key
     value = data.get(key, {})
     if not isinstance(value, dict):
-        raise ScenarioError(file, key, f"must be a table ({TOP.get(key, '')})")
-    unknown = [k for k in value if k not in allowed]
+        raise ScenarioError(file, where, f"must be a table ({TOP.get(key, '')})")
+    unknown = [k for k in value if allowed is not None and k not in allowed]
     if unknown:
-        raise ScenarioError(file, f"{key}.{unknown[0]}", f"unknown key; allowed here: {', '.join(allowed)}")
+        raise ScenarioError(file, f"{where}.{unknown[0]}", f"unknown key; allowed here: {', '.join(allowed)}")
     return value
 
 
@@ -157,12 +159,13 @@ def load_sweep(path: Path | str, quick: bool = False, backend: str | None = None
     if backend not in BACKENDS:
         raise ScenarioError(file, "backend", f"must be one of {BACKENDS}, got {backend!r}")
 
-    fixed, grid, cases = dict(_table(file, data, "set", {k: "" for k in data.get("set", {})})), \
-        dict(_table(file, data, "grid", {k: "" for k in data.get("grid", {})})), data.get("cases", [])
+    fixed, grid, cases = dict(_table(file, data, "set")), dict(_table(file, data, "grid")), data.get("cases", [])
+    study = dict(_table(file, data, "study"))
     if quick:
         q = _table(file, data, "quick", QUICK)
-        fixed.update(_table(file, q, "set", {k: "" for k in q.get("set", {})}))
-        grid.update(_table(file, q, "grid", {k: "" for k in q.get("grid", {})}))
+        fixed.update(_table(file, q, "set", within="quick"))
+        grid.update(_table(file, q, "grid", within="quick"))
+        study.update(_table(file, q, "study", within="quick"))
         cases = q.get("cases", cases)
     if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
         raise ScenarioError(file, "cases", "must be an array of tables: [[cases]] name = ..., set = {...}")
@@ -188,10 +191,4 @@ def load_sweep(path: Path | str, quick: bool = False, backend: str | None = None
     dup = next((n for n in names if names.count(n) > 1), None)
     if dup is not None:
         raise ScenarioError(file, "cases", f"two cases are named '{dup}'")
-    study = data.get("study", {})
-    if not isinstance(study, dict):
-        raise ScenarioError(file, "study", "must be a table")
-    if quick:
-        study = {**study, **_table(file, data.get("quick", {}), "study", {k: "" for k in
-                                                                          data.get("quick", {}).get("study", {})})}
     return Sweep(path, str(data.get("description", "")), base, backend, tuple(out), study, quick)

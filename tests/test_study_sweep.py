@@ -80,6 +80,8 @@ def test_cases_are_the_grid_product_then_named_ones_with_exact_values(tmp_path):
     ('base = "BASE"\n[[cases]]\nname = "a"\n[[cases]]\nname = "a"', "cases"),
     ('base = "BASE"\n[[cases]]\nset = {}', "cases[0]"),
     ('base = "BASE"\n[quick]\ngrd = {}\n[grid]\n"gain.k" = [1.0]', "quick.grd"),
+    ('base = "BASE"\n[quick]\nset = 1\n[grid]\n"gain.k" = [1.0]', "quick.set"),
+    ('base = "BASE"\nstudy = 2\n[grid]\n"gain.k" = [1.0]', "study"),
 ])
 def test_bad_sweep_files_are_named_errors(tmp_path, text, where):
     path = sweep_file(tmp_path, text.replace("BASE", str(SCENARIOS / "toy_loop.toml")))
