@@ -2,7 +2,9 @@
 
 Inside each FMU, resources/ holds
     <Name>_<hash>.py   entry module (named in slavemodule.txt) with `class <Name>(Fmi2Slave)`
-    ql_<hash>/         a private copy of `components` plus fmus/adapter.py
+    ql_<hash>/         a private copy of `components` plus fmus/adapter.py, with the native kernels
+                       (components/native/*.c) compiled beside their sources, so the FMU needs no
+                       C compiler where it runs (it does need this platform: binaries/ is native too)
     pythonfmu/         pythonfmu's Python side, added by FmuBuilder
 Why the hashes: every pythonfmu FMU in a host process shares one interpreter, and Python caches
 modules by name. The bundle's name is a hash of its source, so FMUs built from different source
@@ -30,6 +32,8 @@ from pathlib import Path
 from pythonfmu import FmuBuilder
 from pythonfmu import __version__ as PYTHONFMU_VERSION
 
+from components.native import build, sources
+
 from .registry import FMUS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,8 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def bundle_sources(root: Path = ROOT) -> dict[str, Path]:
     """Bundle-relative path -> source file: all of components/ and the adapter."""
-    files = {p.relative_to(root).as_posix(): p for p in sorted((root / "components").rglob("*.py"))
-             if "__pycache__" not in p.parts}
+    files = {p.relative_to(root).as_posix(): p for pattern in ("*.py", "*.c")
+             for p in sorted((root / "components").rglob(pattern)) if "__pycache__" not in p.parts}
     files["adapter.py"] = root / "fmus" / "adapter.py"
     return files
 
@@ -57,7 +61,10 @@ def write_bundle(dest: Path, root: Path = ROOT) -> str:
     for rel, src in files.items():
         (dest / pkg / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dest / pkg / rel)
-    modules = sorted(rel[:-3].replace("/", ".").removesuffix(".__init__") for rel in files)
+    native = dest / pkg / "components" / "native"
+    for c in sources(native):
+        build(c.stem, native, native)
+    modules = sorted(rel[:-3].replace("/", ".").removesuffix(".__init__") for rel in files if rel.endswith(".py"))
     (dest / pkg / "__init__.py").write_text(
         '"""Private copy of quadload\'s components and FMU adapter, made by fmus.build; do not edit.\n\n'
         "Everything is imported now: hosts may delete the extraction folder after loading.\n"
