@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def bundle_sources(root: Path = ROOT) -> dict[str, Path]:
     """Bundle-relative path -> source file: all of components/ and the adapter."""
-    files = {p.relative_to(root).as_posix(): p for pattern in ("*.py", "*.c")
+    files = {p.relative_to(root).as_posix(): p for pattern in ("*.py", "*.c", "*.h")
              for p in sorted((root / "components").rglob(pattern)) if "__pycache__" not in p.parts}
     files["adapter.py"] = root / "fmus" / "adapter.py"
     return files

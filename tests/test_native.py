@@ -57,3 +57,37 @@ def test_pointer_refuses_what_c_would_misread():
         native.pointer(np.zeros(3, dtype=np.float32))
     with pytest.raises(TypeError):
         native.pointer(np.zeros((3, 3))[:, 0])
+
+
+def test_tag_follows_the_headers(tmp_path):
+    src = write(tmp_path)
+    before = native.library_file("k", src)
+    (tmp_path / "v.h").write_text("/* a helper */\n")
+    assert native.library_file("k", src) != before
+
+
+def test_vec3_helpers_match_manifold(tmp_path):
+    """vec3.h against components/manifold.py: cross, hat, vee of a non-skew matrix, matrix products."""
+    import ctypes
+    from components.manifold import cross, hat, vee
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "vec3.h").write_text((native.HERE / "vec3.h").read_text())
+    write(src, '#include "vec3.h"\n'
+          "int probe(const double *a, const double *b, const double *M, double *out) {\n"
+          "  double H[9], P[9], Q[9];\n"
+          "  v3_cross(a, b, out); m3_vee(M, out + 3); m3_hat(a, H); m3_mul(H, M, P); m3t_mul(M, H, Q);\n"
+          "  for (int i = 0; i < 9; i++) { out[6 + i] = P[i]; out[15 + i] = Q[i]; }\n"
+          "  m3_vec(M, a, out + 24); m3t_vec(M, a, out + 27); out[30] = v3_dot(a, b); out[31] = v3_norm(a);\n"
+          "  return 0; }\n")
+    lib = ctypes.CDLL(str(native.build("k", tmp_path / "out", src)))
+    lib.probe.argtypes, lib.probe.restype = [ctypes.c_void_p] * 4, ctypes.c_int
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        a, b, M = rng.normal(size=3), rng.normal(size=3), rng.normal(size=(3, 3))
+        out = np.zeros(32)
+        lib.probe(*(native.pointer(x) for x in (a, b, np.ascontiguousarray(M), out)))
+        want = np.concatenate([cross(a, b), vee(M), (hat(a) @ M).ravel(), (M.T @ hat(a)).ravel(),
+                               M @ a, M.T @ a, [a @ b, np.linalg.norm(a)]])
+        # same operations up to summation order: a few units of the last place of the largest term
+        np.testing.assert_allclose(out, want, rtol=0, atol=1e-14 * max(1.0, np.abs(want).max()))

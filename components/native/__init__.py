@@ -8,7 +8,7 @@ Where a library comes from, first found:
   1. `<name>_<tag>.so` beside this file: the FMU build puts one there, so an FMU needs no compiler;
   2. the cache folder `$QUADLOAD_NATIVE_CACHE`, else `$XDG_CACHE_HOME/quadload/native`, else
      `~/.cache/quadload/native`: compiled there on first use.
-The tag hashes the source, the compiler flags and the platform, so a changed source never loads a
+The tag hashes the source, the headers beside it (vec3.h: shared 3-vector helpers), the compiler flags and the platform, so a changed source never loads a
 stale library. Compilation writes a temporary file and renames it, so parallel workers are safe.
 Flags: -O2 without -ffast-math, so the kernels keep IEEE semantics and give the same bytes
 on every run.
@@ -59,6 +59,8 @@ def sources(src: Path = HERE) -> list[Path]:
 
 def tag(name: str, src: Path = HERE) -> str:
     h = hashlib.sha256((src / f"{name}.c").read_bytes())
+    for header in sorted(src.glob("*.h")):   # every kernel may include any of them
+        h.update(header.name.encode() + b"\0" + header.read_bytes())
     h.update(repr((CFLAGS, LIBS, sys.platform, platform.machine())).encode())
     return h.hexdigest()[:12]
 
