@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Any
+import operator
+from typing import Any, Callable
 
 from .errors import NumericalError, ParameterError, QuadloadError
 from .interface import Interface
@@ -57,6 +58,50 @@ class Block:
             return self.values[name]
         except KeyError:
             raise ParameterError(name, f"no such variable in {self.interface.model_name}") from None
+
+    # -- bulk access: what a master does every step, checked once per name list ---------------
+    def writer(self, names: list[str]) -> Callable[[list], None]:
+        """A function that sets `names` to the values it is given, as `set` would one by one.
+
+        The names are checked now (unknown or output: the error `set` raises); a parameter among
+        them is refused at the call once the block is initialised."""
+        kinds = []
+        for name in names:
+            causality = self._causality.get(name)
+            if causality is None:
+                raise ParameterError(name, f"no such variable in {self.interface.model_name}")
+            if causality == "output":
+                raise CallingSequenceError(f"{name} is an output of {self.interface.model_name}; it cannot be set")
+            kinds.append(causality)
+        names = list(names)
+        parameter = next((n for n, k in zip(names, kinds) if k == "parameter"), None)
+        has_input = "input" in kinds
+
+        def write(values) -> None:
+            if parameter is not None and self.initialized:
+                raise CallingSequenceError(f"parameter {parameter} cannot change after initialisation")
+            self.values.update(zip(names, values))
+            if has_input:
+                self._stale = True
+        return write
+
+    def reader(self, names: list[str]) -> Callable[[], list]:
+        """A function returning the values of `names` as a list, as `get` would one by one."""
+        for name in names:
+            if name not in self._causality:
+                raise ParameterError(name, f"no such variable in {self.interface.model_name}")
+        if not names:
+            return list
+        pick = operator.itemgetter(*names)
+        one = len(names) == 1
+
+        def read() -> list:
+            if self._stale and self.initialized and self.interface.feedthrough:
+                self._stale = False
+                self.evaluate()
+            got = pick(self.values)
+            return [got] if one else list(got)
+        return read
 
     def param_vector(self, names) -> list[float]:
         """Real parameters by name, rejecting NaN/Inf with the parameter's name."""
@@ -133,6 +178,8 @@ class Block:
         self.initialized = state["initialized"]
         self.stepped = state["stepped"]
         self.restore_hidden_state(state["hidden"])
+        # the state may have been taken between a set and a get: recompute the outputs on the next get
+        self._stale = self.initialized and self.interface.feedthrough
 
     def hidden_state(self) -> Any:
         return None

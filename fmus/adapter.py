@@ -72,6 +72,17 @@ class _VariableTable(dict):
         raise KeyError(f"{self.model}: no variable has value reference {vr}")
 
 
+def _lazy(make):
+    """A function that builds the real one on its first call (a writer of outputs raises when built)."""
+    made = []
+
+    def call(*args):
+        if not made:
+            made.append(make())
+        return made[0](*args)
+    return call
+
+
 def _guarded(method):
     """Make a C++-facing method fail through BlockSlave._fail."""
     @functools.wraps(method)
@@ -106,6 +117,7 @@ class BlockSlave(Fmi2Slave):
         # value reference -> name of the Real variables, for get_real/set_real without per-variable
         # Python callbacks (vrs are the interface's order, as model_description numbers them)
         self._real = {vr: v.name for vr, v in enumerate(iface.variables) if v.type == "Real"}
+        self._accessors = {}  # tuple of value references -> (block reader, writer)
         for name, value in own_start_values(self.resources).items():
             self.block.set(name, value)
 
@@ -161,21 +173,34 @@ class BlockSlave(Fmi2Slave):
     def get_real(self, vrs):
         # what pythonfmu's get_real does through each variable's getter, without the callbacks; an
         # unknown or non-Real reference, or Initialization Mode, takes pythonfmu's path (its errors)
-        real = self._real
-        if self.initializing or not all(vr in real for vr in vrs):
+        if self.initializing:
             return Fmi2Slave.get_real(self, vrs)
-        get = self.block.get
-        return [float(get(real[vr])) for vr in vrs]
+        access = self._access(vrs)
+        return Fmi2Slave.get_real(self, vrs) if access is None else list(map(float, access[0]()))
 
     @_guarded
     def set_real(self, vrs, values):
-        real = self._real
-        if not all(vr in real for vr in vrs):
+        access = self._access(vrs)
+        if access is None:
             return Fmi2Slave.set_real(self, vrs, values)
         self._initial = None
-        set_ = self.block.set
-        for vr, x in zip(vrs, values):
-            set_(real[vr], x)
+        access[1](values)
+
+    ACCESS_CACHE = 64   # distinct value-reference lists remembered (a master uses a few, the same each step)
+
+    def _access(self, vrs):
+        """(reader, writer) of the block for these Real value references, None if one is not a Real."""
+        key = tuple(vrs)
+        access = self._accessors.get(key)
+        if access is None:
+            real = self._real
+            if not all(vr in real for vr in key):
+                return None
+            names = [real[vr] for vr in key]
+            access = (self.block.reader(names), _lazy(lambda: self.block.writer(names)))
+            if len(self._accessors) < self.ACCESS_CACHE:
+                self._accessors[key] = access
+        return access
 
     # -- life cycle ----------------------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):

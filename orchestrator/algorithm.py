@@ -23,6 +23,7 @@ passed to `on_warning` as they come.
 from __future__ import annotations
 
 import math
+import operator
 import time as clock
 
 from .errors import SimulationError
@@ -49,13 +50,22 @@ class _Run:
         self.adjust = []
         self.steps, self.wall = 0, 0.0
         self.guarded, self.feeding = [], {}  # connected Real outputs: slot -> "target.input, ..."
+        self._guarded_values = None
+
+    def guard(self) -> None:
+        """Set up the check of the connected Real outputs (after `guarded` is filled)."""
+        pick = operator.itemgetter(*self.guarded) if self.guarded else None
+        self._guarded_values = (lambda v: (pick(v),)) if len(self.guarded) == 1 else pick
 
     def publish(self, m: int) -> None:
         values = self.read()
-        for k in self.guarded:  # a NaN or Inf never crosses a connection
-            if not math.isfinite(values[k]):
-                raise SimulationError(self.name, f"output {self.out_names[k]} is {values[k]!r}",
-                                      f"it feeds {self.feeding[k]}")
+        # a NaN or Inf never crosses a connection; their sum is finite unless one of them is not
+        # (or it overflows: then the slot-by-slot look finds nothing and the values pass)
+        if self._guarded_values is not None and not math.isfinite(sum(self._guarded_values(values))):
+            for k in self.guarded:
+                if not math.isfinite(values[k]):
+                    raise SimulationError(self.name, f"output {self.out_names[k]} is {values[k]!r}",
+                                          f"it feeds {self.feeding[k]}")
         self.before, self.before_at = self.outputs, self.outputs_at
         self.outputs, self.outputs_at = values, m
 
@@ -120,6 +130,7 @@ class Master:
                 if targets and model[v].type == "Real":
                     run.guarded.append(k)
                     run.feeding[k] = ", ".join(targets)
+            run.guard()
             runs[inst.name] = run
         extrapolate = st.scenario.extrapolation == "linear"
         for target in runs.values():

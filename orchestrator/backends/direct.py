@@ -38,13 +38,23 @@ class BlockSlave:
     def accessor(self, names: list[str]):
         casts = [CAST[self.model[n].type] for n in names]
         block = self.block
+        get = block.reader(names)
+        put = None   # built on first write: outputs have a reader only
+        if all(c is float for c in casts):   # the common case, cast in one C-level pass
+            def convert(xs):
+                return list(map(float, xs))
+        else:
+            def convert(xs):
+                return [cast(x) for cast, x in zip(casts, xs)]
 
         def read() -> list:
-            values = block.values
-            return [cast(values[n]) for cast, n in zip(casts, names)]
+            return convert(self._call("fmi2Get", get))
 
         def write(xs) -> None:
-            self._call("fmi2Set", lambda: [block.set(n, cast(x)) for n, cast, x in zip(names, casts, xs)])
+            nonlocal put
+            if put is None:
+                put = self._call("fmi2Set", block.writer, names)
+            self._call("fmi2Set", put, convert(xs))
 
         return read, write
 

@@ -143,6 +143,16 @@ class FmuSlave:
         getters = [(f"fmi2Get{t}", self._getter(t, refs), refs, pos, READ_CAST[t]) for t, (pos, refs) in groups.items()]
         setters = [(f"fmi2Set{t}", self._setter(t, refs), refs, pos) for t, (pos, refs) in groups.items()]
 
+        if list(groups) == ["Real"]:   # the common case: one array each way, in order, no casts
+            (what, get, refs, _, _), (set_what, set_, _, _) = getters[0], setters[0]
+
+            def read() -> list:
+                return self._call(what, get, refs)
+
+            def write(xs) -> None:
+                self._call(set_what, set_, refs, xs)
+            return read, write
+
         def read() -> list:
             out = [None] * size
             for what, get, refs, pos, cast in getters:
