@@ -6,7 +6,9 @@
 
 Writes bench/results/<section>.json and the "Whole runs" section of docs/benchmarks.md (the "Plant
 alone" section is bench/plant_bench.py's). Sections:
+  full       the target as the issue states it: paper_nominal's own 40 s, wall time per backend
   realtime   real-time factor (simulated s per wall s) of paper_nominal and multirate_default
+  kernels    the native (compiled C) kernels against the numpy reference implementations, same run
   fmi        FMI overhead: the same runs with backend `fmu` over backend `direct`
   floor      the FMI calls' own cost per step (slope of wall against simulated time, fmu - direct) and
              the real-time factor it leaves to any FMU run of paper_nominal
@@ -44,7 +46,7 @@ RESULTS = ROOT / "bench" / "results"
 DOC = ROOT / "docs" / "benchmarks.md"
 SECTION = "## Whole runs"
 SIZES = (3, 4, 6, 8)
-SECTIONS = ("realtime", "fmi", "floor", "master", "stiffness", "size", "sweep", "profile")
+SECTIONS = ("full", "realtime", "kernels", "fmi", "floor", "master", "stiffness", "size", "sweep", "profile")
 TARGETS = {"rtf": 10.0, "fmi": 1.15, "master": 1.10, "stiffness": 2.0, "size_exponent": 1.0, "efficiency": 0.85}
 
 
@@ -94,6 +96,43 @@ def realtime_and_fmi(args, tmp) -> tuple[dict, dict]:
                      "ratio": res[(name, "fmu")]["median"] / res[(name, "direct")]["median"]}
                     for name in ("paper_nominal", "multirate_default")], "target": TARGETS["fmi"]}
     return realtime, fmi
+
+
+def full(args, tmp) -> dict:
+    """paper_nominal as it is (40 s simulated), both backends: the target is 40 s in at most 4 s."""
+    repeats = max(1, args.repeats // 2)
+    cases = {b: (lambda b=b: run_once(SCENARIOS / "paper_nominal.toml", [], b, args.fmus, tmp)) for b in ("fmu", "direct")}
+    res = interleaved(cases, repeats)
+    return {"scenario": "paper_nominal", "repeats": repeats, "target_rtf": TARGETS["rtf"],
+            "rows": [{"backend": b, "sim_time_s": r["last"]["final_time"], "wall_s": r["median"],
+                      "rtf": r["last"]["final_time"] / r["median"], "walls": r["walls"],
+                      "step_wall_last": r["last"]["step_wall"]} for b, r in res.items()]}
+
+
+def numpy_kernels(scenario: Path) -> list[str]:
+    """--set items that give every instance of `scenario` with a `kernel` parameter the numpy one."""
+    import tomllib
+
+    from fmus.registry import make_block
+    instances = tomllib.loads(scenario.read_text())["instances"]
+    return [f"{name}.kernel=numpy" for name, spec in instances.items()
+            if "kernel" in make_block(spec["model"]).interface]
+
+
+def kernels(args, tmp) -> dict:
+    """The same runs with the native kernels (the default) and with every block on its numpy one."""
+    rows = []
+    for name in ("paper_nominal", "multirate_default"):
+        path = SCENARIOS / f"{name}.toml"
+        sets = [f"stop_time={args.sim_time}"]
+        slow = sets + numpy_kernels(path)
+        res = interleaved({k: (lambda s=s: run_once(path, s, "direct", args.fmus, tmp))
+                           for k, s in (("native", sets), ("numpy", slow))}, args.repeats)
+        steps = {k: r["last"]["step_wall"] for k, r in res.items()}
+        rows.append({"scenario": name, "backend": "direct", "set_numpy": slow[1:],
+                     "native_s": res["native"]["median"], "numpy_s": res["numpy"]["median"],
+                     "speedup": res["numpy"]["median"] / res["native"]["median"], "step_wall_last": steps})
+    return {"sim_time_s": args.sim_time, "repeats": args.repeats, "rows": rows}
 
 
 def floor(args, tmp) -> dict:
@@ -312,11 +351,31 @@ def markdown(args, res: dict) -> list[str]:
              f"{args.sim_time} s of simulated time per run instead of the scenarios' 40 s, `--set stop_time=...`; "
              "wall time of the whole run: instantiation, initialisation, stepping and the CSV). "
              f"Machine: {res['machine']}.", ""]
+    if res.get("earlier"):
+        lines += [f"Sections from an earlier run (`--only` ran the others): {', '.join(res['earlier'])}.", ""]
+    if "full" in res:
+        f = res["full"]
+        lines += ["### The target run: paper_nominal, 40 s", "",
+                  f"paper_nominal unchanged (its 40 s), median of {f['repeats']}; the target is 40 s simulated in "
+                  "at most 4 s of wall time.", ""] + table(
+            ["backend", "simulated (s)", "wall (s)", "real-time factor", "target"],
+            [[r["backend"], f"{r['sim_time_s']:g}", f"{r['wall_s']:.2f}", f"{r['rtf']:.2f}",
+              f">= {TARGETS['rtf']:g}: {verdict(r['rtf'] >= TARGETS['rtf'])}"] for r in f["rows"]])
+        lines += ["Stepping time per instance in the last run (s): " + "; ".join(
+            f"{r['backend']}: " + ", ".join(f"{k} {v:.2f}" for k, v in r["step_wall_last"].items()) for r in f["rows"])
+            + ".", ""]
     if "realtime" in res:
         lines += ["### Real-time factor", ""] + table(
             ["scenario", "backend", "wall (s)", "real-time factor", "target"],
             [[r["scenario"], r["backend"], f"{r['wall_s']:.2f}", f"{r['rtf']:.2f}",
               f">= {TARGETS['rtf']:g}: {verdict(r['rtf'] >= TARGETS['rtf'])}"] for r in res["realtime"]["rows"]])
+    if "kernels" in res:
+        k = res["kernels"]
+        lines += ["### Native kernels against numpy", "",
+                  "The same runs, direct backend, with the default native (C) kernels and with every block "
+                  "that has one set to `kernel = \"numpy\"`, the reference implementation.", ""] + table(
+            ["scenario", "native (s)", "numpy (s)", "speed-up"],
+            [[r["scenario"], f"{r['native_s']:.2f}", f"{r['numpy_s']:.2f}", f"{r['speedup']:.2f}"] for r in k["rows"]])
     if "fmi" in res:
         lines += ["### FMI overhead", ""] + table(
             ["scenario", "fmu (s)", "direct (s)", "fmu / direct", "target"],
@@ -411,9 +470,12 @@ def main(argv=None):
     RESULTS.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="quadload_bench_") as tmp:
         tmp = Path(tmp)
+        if "full" in only:
+            res["full"] = full(args, tmp)
+            print("bench: full done", flush=True)
         if only & {"realtime", "fmi"}:
             res["realtime"], res["fmi"] = realtime_and_fmi(args, tmp)
-        for name, fn in (("floor", floor), ("master", master), ("stiffness", stiffness), ("size", size), ("sweep", sweep),
+        for name, fn in (("kernels", kernels), ("floor", floor), ("master", master), ("stiffness", stiffness), ("size", size), ("sweep", sweep),
                          ("profile", profile)):
             if name in only:
                 res[name] = fn(args, tmp)
@@ -422,6 +484,10 @@ def main(argv=None):
         if name in res:
             (RESULTS / f"{name}.json").write_text(json.dumps({"machine": res["machine"], **res[name]}, indent=2,
                                                              default=str) + "\n")
+    for name in SECTIONS:   # the doc shows every section: those not run now from their last results
+        if name not in res and (RESULTS / f"{name}.json").exists():
+            res[name] = json.loads((RESULTS / f"{name}.json").read_text())
+            res.setdefault("earlier", []).append(name)
     lines = markdown(args, res)
     if not args.no_doc:
         write_doc(lines)
