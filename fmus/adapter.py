@@ -196,8 +196,10 @@ class BlockSlave(Fmi2Slave):
             real = self._real
             if not all(vr in real for vr in key):
                 return None
-            names = [real[vr] for vr in key]
-            access = (self.block.reader(names), _lazy(lambda: self.block.writer(names)))
+            names, block = [real[vr] for vr in key], self.block
+            # no reference back to self: a cycle would keep this instance alive past fmi2FreeInstance,
+            # to be collected at interpreter exit after pythonfmu's teardown (a heap corruption abort)
+            access = (block.reader(names), _lazy(lambda: block.writer(names)))
             if len(self._accessors) < self.ACCESS_CACHE:
                 self._accessors[key] = access
         return access

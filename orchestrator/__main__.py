@@ -1,5 +1,4 @@
-import sys
-
 from .cli import main
+from .leave import entry
 
-sys.exit(main())
+entry(main)

@@ -181,5 +181,11 @@ def main(argv=None) -> int:
         return 130
 
 
+def run() -> None:
+    """The `quadload` console script."""
+    from .leave import entry
+    entry(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

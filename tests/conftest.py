@@ -106,3 +106,20 @@ def open_fmu(tmp_path):
     yield _open
     for inst in reversed(opened):
         inst.close()
+
+
+# The test process instantiates pythonfmu FMUs, whose binary reads freed memory at process exit
+# (orchestrator/leave.py): once the session is over, leave the way the command line does, so the
+# suite's exit status is pytest's and not that fault's.
+_EXIT_STATUS = []
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    from orchestrator.leave import fmu_binaries_loaded, leave
+    if _EXIT_STATUS and fmu_binaries_loaded():
+        leave(_EXIT_STATUS[-1])
