@@ -52,6 +52,15 @@ class _Run:
         self.guarded, self.feeding = [], {}  # connected Real outputs: slot -> "target.input, ..."
         self._guarded_values = None
 
+    def plan_gather(self) -> None:
+        """Where each input slot is found in [base..., feed 1's values..., feed 2's values, ...]."""
+        where, offset = list(range(len(self.in_names))), len(self.in_names)
+        for feed in self.feeds:
+            for k, slot in enumerate(feed.slots):
+                where[slot] = offset + k
+            offset += len(feed.slots)
+        self.gather = _picker(where)
+
     def guard(self) -> None:
         """Set up the check of the connected Real outputs (after `guarded` is filled)."""
         pick = operator.itemgetter(*self.guarded) if self.guarded else None
@@ -70,11 +79,21 @@ class _Run:
         self.outputs, self.outputs_at = values, m
 
 
+def _picker(slots: list[int]):
+    """A function giving the items at `slots` of a sequence, as a tuple (itemgetter's speed, any length)."""
+    if len(slots) == 1:
+        only = slots[0]
+        return lambda seq: (seq[only],)
+    return operator.itemgetter(*slots) if slots else (lambda seq: ())
+
+
 class _Feed:
     """The connections from one source instance into one target: slot pairs and what was received."""
 
     def __init__(self, source: _Run, pairs, period: int, extrapolate: list[bool]):
         self.source, self.pairs, self.period = source, pairs, period
+        self.slots = [i for _, i in pairs]        # the target's input slots, in the order of `cur`
+        self._pick = _picker([o for o, _ in pairs])
         self.extrapolate = extrapolate if any(extrapolate) else None
         self.cur, self.cur_at, self.prev, self.prev_at = None, None, None, None
 
@@ -82,16 +101,14 @@ class _Feed:
         src = self.source
         if src.outputs_at != self.cur_at or self.cur is None:
             self.prev, self.prev_at = self.cur, self.cur_at
-            self.cur, self.cur_at = [src.outputs[o] for o, _ in self.pairs], src.outputs_at
+            self.cur, self.cur_at = self._pick(src.outputs), src.outputs_at
 
-    def fill(self, base: list, m: int) -> None:
+    def values(self, m: int):
+        """What the target's slots get at base step m: the last received, or its extrapolation."""
         if self.extrapolate is None or self.prev is None:
-            for (_, i), x in zip(self.pairs, self.cur):
-                base[i] = x
-            return
+            return self.cur
         ratio = (m - self.cur_at) / (self.cur_at - self.prev_at)
-        for (_, i), x, x0, lin in zip(self.pairs, self.cur, self.prev, self.extrapolate):
-            base[i] = x + (x - x0) * ratio if lin else x
+        return [x + (x - x0) * ratio if lin else x for x, x0, lin in zip(self.cur, self.prev, self.extrapolate)]
 
 
 class Master:
@@ -124,6 +141,7 @@ class Master:
             outputs = [v for v in model.names("output") if v in used or v in mine]
             inputs = [v for v in model.names("input") if v in fed or v in mine]
             run = _Run(inst, slaves[inst.name], inst.step // self.base, outputs, inputs)
+            run.h = to_seconds(run.n * self.base)
             run.adjust = [a for a in (m.for_instance(inst.name, inputs) for m in manipulators) if a]
             for k, v in enumerate(outputs):
                 targets = [f"{c.target}.{c.input}" for c in st.connections if c.source == inst.name and c.output == v]
@@ -144,6 +162,7 @@ class Master:
                 slower = extrapolate and src.n > target.n
                 lin = [slower and st.instance(name).model[c.output].type == "Real" for c in conns]
                 target.feeds.append(_Feed(src, pairs, math.lcm(src.n, target.n), lin))
+            target.plan_gather()
         return runs
 
     def _columns(self, st: SystemStructure) -> None:
@@ -161,17 +180,20 @@ class Master:
         return to_seconds(self.start + m * self.base)
 
     def _inputs(self, run: _Run, m: int, initial: bool = False) -> list:
-        base = run.base
-        for feed in run.feeds:
-            if initial:  # from sources already initialised; the others leave the start value
+        if initial:  # from sources already initialised; the others leave the start value
+            for feed in run.feeds:
                 if feed.source.outputs_at is not None:
                     for o, i in feed.pairs:
-                        base[i] = feed.source.outputs[o]
-                continue
-            if self.gauss_seidel or m % feed.period == 0:
-                feed.take()
-            feed.fill(base, m)
-        values = list(base)
+                        run.base[i] = feed.source.outputs[o]
+            values = list(run.base)
+        else:
+            # the inputs are one gather from [start values, feed 1's values, feed 2's, ...]
+            values = list(run.base)
+            for feed in run.feeds:
+                if self.gauss_seidel or m % feed.period == 0:
+                    feed.take()
+                values += feed.values(m)
+            values = list(run.gather(values))
         for adjust in run.adjust:
             adjust(self.start + m * self.base, values)
         return values
@@ -206,10 +228,13 @@ class Master:
 
     def _advance(self, run: _Run, m: int, values: list) -> None:
         run.inputs = values
-        self._call(m, run.write, values)
-        began = clock.perf_counter()
-        self._call(m, run.slave.step, self.seconds(m), to_seconds(run.n * self.base))
-        run.wall += clock.perf_counter() - began
+        try:  # one handler for the step's calls (the hot loop): errors are stamped with the step's start
+            run.write(values)
+            began = clock.perf_counter()
+            run.slave.step(self.seconds(m), run.h)
+            run.wall += clock.perf_counter() - began
+        except SimulationError as e:
+            raise e.at(self.seconds(m)) from None
         run.steps += 1
         self.collect_warnings(run)
         self._call(m + run.n, run.publish, m + run.n)  # outputs at the step's end
