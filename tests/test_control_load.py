@@ -228,16 +228,21 @@ def test_every_input_is_an_output_of_the_plants_or_the_reference_by_name():
                 assert plant.interface[v.name].start == v.start, v.name
 
 
-def test_block_equals_the_law_and_rolls_back():
+@pytest.mark.parametrize("kernel", ["numpy", "native"])
+def test_block_equals_the_law_and_rolls_back(kernel):
+    """The numpy kernel is the law exactly; the native one to its tolerance, 1e-12 of the largest
+    |u_j| (tests/test_control_load_native.py). Either rolls back exactly, on itself or a new block."""
     plant, ref, ctrl = ReducedPlant(), Reference(), LoadController()
     plant.set("init.load.x[3]", 4.5)
     plant.initialize(0.0), ref.initialize(0.0)
     connect(ctrl, plant, ref)
+    ctrl.set("kernel", kernel)
     ctrl.initialize(0.0)
     s = plant.coords()
     out = LAW(LoadState(s.x_L, s.v_L, s.R_L, s.Omega_L, s.q, s.omega), reference_series(PAPER.evaluate(0.0)))
     u = np.array([[ctrl.get(f"ctrl.u[{j},{i}]") for i in (1, 2, 3)] for j in range(1, 5)])
-    assert np.array_equal(u, out["u"])
+    tol = 0.0 if kernel == "numpy" else 1e-12 * np.max(np.abs(out["u"]))
+    assert np.max(np.abs(u - out["u"])) <= tol
     state = ctrl.get_state()
     names = [v.name for v in ctrl.interface.of("output")]
     ctrl.step(0.0, 1e-3)

@@ -9,13 +9,21 @@ initialisation and in the first step) it is taken for a connector that no value 
 (FMPy's SSP runner starts every connector at 0.0), and the outputs are the rest command: the law's
 outputs for the load at rest, level, with vertical cables, on its reference (each quadrotor's
 share of the weight, zero errors). A warning says so, once (Block.not_yet_valid).
+
+Kernels (parameter `kernel`): "native" computes evaluate in components/native/load.c, checks
+included (load_native.py binds it); "numpy" is the reference implementation, LoadLaw. The rest
+command is the numpy law's for both. The two agree to rounding
+(tests/test_control_load_native.py), and give the same errors with the same messages: the C side
+only detects a failure, and the message is built here, by the numpy code's own checks.
 """
 from __future__ import annotations
 
+import operator
 from dataclasses import replace
 
 import numpy as np
 
+from .. import native
 from ..block import Block
 from ..errors import NumericalError, ParameterError
 from ..interface import Interface, Variable, mat, variables, vec
@@ -23,6 +31,7 @@ from ..manifold import E3, manifold_problem
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
 from .load import GAIN_NAMES, LoadGains, LoadLaw, LoadState, reference_series
+from .load_native import INPUT_NOT_FINITE, OFF_MANIFOLD, OK, OUTPUT_GROUPS, OUTPUT_NOT_FINITE, LoadKernel, input_names
 from .reference import POS_NAMES, RATE_NAMES, reference_outputs
 
 GAIN_DOC = {
@@ -52,6 +61,7 @@ OUTPUTS = (
     ("a", 3, "m/s2", "load acceleration used in a_j"),
     ("dOmega", 3, "rad/s2", "load angular acceleration used in a_j"),
 )
+REST = "the outputs are the rest command (load at rest, level, cables vertical)"
 
 
 def _names(name: str, shape, n: int) -> list[str]:
@@ -67,6 +77,7 @@ def load_interface(n: int = 4) -> Interface:
     params.append(Variable("accel_source", "parameter", "model", "",
                            "load acceleration in a_j: 'model' (closed-loop, exact on the reduced model) or "
                            "'measured' (the plant's load.a, load.dOmega)", "String"))
+    params.append(native.kernel_variable())
     state = vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a") + vec("load.dOmega")
     for j in range(1, n + 1):
         state += vec(f"cable[{j}].q") + vec(f"cable[{j}].omega")
@@ -101,6 +112,12 @@ class LoadController(Block):
         self._w_idx = np.array([index(w) for w in self._w])
         self._ref_idx = [(k, index(vec(f"ref.{k}"))) for k in POS_NAMES + RATE_NAMES]
         self._ref_R_idx = index(mat("ref.R"))
+        # the native kernel: inputs copied in by one itemgetter, outputs read back as one list
+        if self._inputs != input_names(n) or tuple(name for name, _ in self._out) != OUTPUT_GROUPS:
+            raise RuntimeError("LoadController: the interface's order is not components/native/load.c's")
+        self._read = operator.itemgetter(*self._inputs)
+        self._out_group = [name for name, names in self._out for _ in names]
+        self._kernel = None
 
     def law(self) -> LoadLaw:
         v = self.values
@@ -114,9 +131,15 @@ class LoadController(Block):
         return LoadLaw(p, gains, v["accel_source"])
 
     def setup(self, start_time: float) -> None:
-        self._law = self.law()
-        self._rest = self.rest_command()
+        self.prepare()
         self.evaluate()
+
+    def prepare(self) -> None:
+        """The law, the native kernel if asked for (None: numpy) and the rest command, from the parameters."""
+        kernel = native.check_kernel(self.values["kernel"])
+        self._law = self.law()
+        self._kernel = LoadKernel(self._law) if kernel == "native" else None
+        self._rest = self.rest_command()
 
     def rest_command(self) -> dict:
         """Outputs for the load at rest, level, cables vertical, on its reference."""
@@ -131,12 +154,23 @@ class LoadController(Block):
 
     def inputs(self) -> tuple[LoadState, dict]:
         """The load state and the reference's raw values (NaN or Inf: NumericalError naming the input)."""
+        u = self.input_array()
+        self.check_finite(u)
+        return self.split(u)
+
+    def input_array(self) -> np.ndarray:
         v = self.values
-        u = np.array([v[k] for k in self._inputs], dtype=float)
+        return np.array([v[k] for k in self._inputs], dtype=float)
+
+    def check_finite(self, u: np.ndarray) -> None:
+        """NumericalError naming the first input that is NaN or Inf, as it was set."""
         finite = np.isfinite(u)
         if not finite.all():
             bad = self._inputs[int(np.argmin(finite))]
-            raise NumericalError(f"LoadController: input {bad} is {v[bad]}")
+            raise NumericalError(f"LoadController: input {bad} is {self.values[bad]}")
+
+    def split(self, u: np.ndarray) -> tuple[LoadState, dict]:
+        """The load state and the reference's raw values in the array of every input."""
         x, vel, R, Om, a, dOm = (u[i] for i in self._load_idx)
         s = LoadState(x, vel, R.reshape(3, 3), Om, u[self._q_idx], u[self._w_idx], a, dOm)
         d = {k: u[i] for k, i in self._ref_idx}
@@ -153,20 +187,46 @@ class LoadController(Block):
     def output_values(self, out: dict) -> dict:
         parts = [np.ravel(out[name]) for name, _ in self._out]
         x = np.concatenate(parts)
-        if not np.all(np.isfinite(x)):  # one check for all, then the name of the first bad one
-            name = next(name for (name, _), part in zip(self._out, parts) if not np.all(np.isfinite(part)))
-            raise NumericalError(f"LoadController: ctrl.{name} is not finite")
+        self.check_outputs(x)
         return dict(zip(self._all_out, x.tolist()))
 
+    def check_outputs(self, x: np.ndarray) -> None:
+        """NumericalError naming the first output group with a NaN or Inf (one check for all first)."""
+        if not np.all(np.isfinite(x)):
+            name = self._out_group[int(np.argmin(np.isfinite(x)))]
+            raise NumericalError(f"LoadController: ctrl.{name} is not finite")
+
     def evaluate(self) -> None:
+        if self._kernel is not None:
+            self.evaluate_native()
+            return
         s, d = self.inputs()
-        if self.not_yet_valid(self.input_problem(s, d), "the outputs are the rest command (load at rest, level, "
-                              "cables vertical)"):
+        if self.not_yet_valid(self.input_problem(s, d), REST):
             self.values.update(self._rest)
             return
         self.values.update(self.output_values(self._law(s, reference_series(d))))
 
+    def evaluate_native(self) -> None:
+        """evaluate in load.c: one call checks and computes; a failure is named by the numpy path's checks."""
+        k, v = self._kernel, self.values
+        try:
+            k.inp[:] = self._read(v)
+        except (TypeError, ValueError, OverflowError):   # an input that is not a number yet: numpy's conversion
+            k.inp_array[:] = self.input_array()          # (and its error)
+        rc = k.evaluate()
+        if rc == INPUT_NOT_FINITE:
+            self.check_finite(k.inp_array)
+        if rc == OFF_MANIFOLD:            # off, or near enough the limit that manifold.py decides
+            if self.not_yet_valid(self.input_problem(*self.split(k.inp_array)), REST):
+                v.update(self._rest)
+                return
+            rc = k.law()
+        if rc == OUTPUT_NOT_FINITE:
+            self.check_outputs(k.out_array)
+        if rc != OK:
+            raise RuntimeError(f"LoadController: components/native/load.c returned {rc} unexpectedly")
+        v.update(zip(self._all_out, k.out_array.tolist()))
+
     def restore_hidden_state(self, hidden) -> None:
         if self.initialized and not hasattr(self, "_law"):
-            self._law = self.law()
-            self._rest = self.rest_command()
+            self.prepare()
