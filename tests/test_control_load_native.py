@@ -316,3 +316,27 @@ def test_paper_nominal_closed_loop_is_the_same_with_either_kernel(tmp_path):
     assert a["time"][-1] == pytest.approx(2.0) and len(a) == len(b) == 1001
     x = [f"plant.load.x[{i}]" for i in (1, 2, 3)]
     assert max(np.max(np.abs(a[k] - b[k])) for k in x) <= 1e-9
+
+
+# -- in an FMU -------------------------------------------------------------------------------------------
+SECOND_FMU_OF_A_BUNDLE = """
+import os, sys
+from fmpy import simulate_fmu
+for path in sys.argv[1:]:      # each extracted to a temporary folder, deleted after its run
+    r = simulate_fmu(path, stop_time=0.005, output_interval=0.001)
+    assert len(r) == 6, path
+print("ok", flush=True)
+os._exit(0)   # no interpreter teardown: pythonfmu's rare abort there (test_fmu_adapter, docs/reliability.md)
+"""
+
+
+def test_the_load_controller_fmu_runs_after_another_fmu_of_its_bundle(controller_fmus):
+    """fmpy deletes an FMU's extraction folder after its run; the next FMU built from the same source
+    reuses the imported bundle (fmus/build.py). The LoadController then finds its prebuilt library
+    already loaded: it was loaded at import, while the folder existed. A fresh process, so that no
+    earlier test has imported the bundle from a folder that still exists."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", SECOND_FMU_OF_A_BUNDLE, str(controller_fmus["AttitudeController"]),
+                        str(controller_fmus["LoadController"])], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]
