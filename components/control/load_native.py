@@ -26,21 +26,6 @@ OUTPUT_GROUPS = ("u", "q_d", "w_d", "dw_d", "mu_d", "mu", "e_q", "e_omega",
                  "e_x", "e_v", "e_R", "e_Omega", "F", "M", "a", "dOmega")
 
 
-def _load_prebuilt() -> None:
-    """Inside an FMU (load.c's library prebuilt beside it), load the library at import.
-
-    fmus/build.py has an FMU import its whole bundle at once because hosts such as fmpy delete the
-    extraction folder after a run, while a second FMU of the same bundle in that process goes on
-    using the imported modules. native.library reads the folder at first use (the source, to tag
-    the library), so loading it later fails there (FileNotFoundError). Outside an FMU the library
-    is built or found at first use, as usual (so no compiler is needed to import this module)."""
-    if (native.HERE / native.library_file("load")).exists():
-        native.library("load")
-
-
-_load_prebuilt()
-
-
 def input_names(n: int) -> list[str]:
     """The inputs in the order load.c reads them."""
     names = vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a") + vec("load.dOmega")

@@ -5,7 +5,8 @@ for a 3-vector) is what the steps cost (issue 7's profile). The numpy implementa
 reference (`kernel = "numpy"`); tests hold the two to each other.
 
 Where a library comes from, first found:
-  1. `<name>_<tag>.so` beside this file: the FMU build puts one there, so an FMU needs no compiler;
+  1. `<name>_<tag>.so` beside this file: the FMU build puts one there, so an FMU needs no compiler
+     (loaded when this module is imported: see _load_prebuilt);
   2. the cache folder `$QUADLOAD_NATIVE_CACHE`, else `$XDG_CACHE_HOME/quadload/native`, else
      `~/.cache/quadload/native`: compiled there on first use.
 The tag hashes the source, the headers beside it (vec3.h: shared 3-vector helpers), the compiler flags and the platform, so a changed source never loads a
@@ -24,6 +25,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import types
 from pathlib import Path
 
 import numpy as np
@@ -106,9 +108,28 @@ def build(name: str, dest_dir: Path, src: Path = HERE) -> Path:
     return dest
 
 
+def _load_prebuilt() -> dict[str, ctypes.CDLL]:
+    """Every library prebuilt beside its source (inside an FMU), loaded now, at import.
+
+    fmus/build.py has an FMU import its whole bundle at once because hosts such as fmpy delete the
+    extraction folder after a run while a second FMU of the same bundle in that process goes on
+    using the imported modules; a library looked up later (its tag reads the source) would be gone."""
+    found = {}
+    for src in sources():
+        path = HERE / library_file(src.stem)
+        if path.exists():
+            found[src.stem] = ctypes.CDLL(str(path))
+    return found
+
+
+_PREBUILT = types.MappingProxyType(_load_prebuilt())   # read-only after import
+
+
 @functools.lru_cache(maxsize=None)
 def library(name: str) -> ctypes.CDLL:
     """The loaded library of components/native/<name>.c (built on first use if need be)."""
+    if name in _PREBUILT:
+        return _PREBUILT[name]
     prebuilt = HERE / library_file(name)
     path = prebuilt if prebuilt.exists() else cache_dir() / library_file(name)
     if not path.exists():
