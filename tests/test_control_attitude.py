@@ -1,8 +1,11 @@
 """Quadrotor attitude controller (Lee et al. 2010): convergence with J_Q dynamics, thrust-axis
-tracking, the differentiated desired rates, zero thrust, limits, bad parameters, roll-back."""
+tracking, the differentiated desired rates, zero thrust, limits, bad parameters, roll-back.
+Every test runs with both kernels (native C and the numpy reference); test_control_attitude_native.py
+holds the two to each other step by step."""
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -16,6 +19,19 @@ from components.plant.params import DEFAULT_J_Q
 J = DEFAULT_J_Q
 H = 1e-3
 E1 = np.array([1.0, 0.0, 0.0])
+KERNEL = "native"               # set by the fixture `kernel` for each test
+
+
+@pytest.fixture(autouse=True, params=["native", "numpy"])
+def kernel(request, monkeypatch):
+    monkeypatch.setattr(sys.modules[__name__], "KERNEL", request.param)
+    return request.param
+
+
+def controller() -> AttitudeController:
+    b = AttitudeController()
+    b.set("kernel", KERNEL)
+    return b
 
 
 def rigid_body(R, Om, M, h, substeps=4):
@@ -48,7 +64,7 @@ def read(b, name):
 
 def closed_loop(R0, u_of_t, T, **params):
     """Gauss-Seidel timing: the inputs of t + h are set, then do_step(t, h) evaluates them."""
-    b = AttitudeController()
+    b = controller()
     for k, x in params.items():
         b.set(k, x)
     R, Om = R0.copy(), np.zeros(3)
@@ -104,7 +120,7 @@ def test_thrust_axis_tracks_a_moving_demand():
 def test_differentiated_desired_rates_lag_by_half_a_step():
     """Omega_d is a backward difference (= Omega_d(t - h/2) + O(h^2)) and dOmega_d a second one
     (= dOmega_d(t - h) + O(h^2)): errors below h/2 max|dOmega_d| and h max|ddOmega_d| (+ 20 %)."""
-    b = AttitudeController()
+    b = controller()
     feed(b, u_moving(0.0), np.eye(3), np.zeros(3))
     b.initialize(0.0)
     law = b._law
@@ -123,7 +139,7 @@ def test_differentiated_desired_rates_lag_by_half_a_step():
         feed(b, u_moving(t), np.eye(3), np.zeros(3))
         b.step(t - H, H)
         if k >= 3:
-            mem = b._mem
+            mem = b.memory()
             assert np.linalg.norm(mem["Omega_d"] - Om[k]) <= 1.2 * H / 2 * np.max(np.abs(dOm)) + 1e-9
             assert np.linalg.norm(mem["dOmega_d"] - dOm[k]) <= 1.2 * H * np.max(np.abs(ddOm)) + 1e-6
     assert law is b._law
@@ -143,11 +159,11 @@ def test_zero_thrust_demand_keeps_the_last_direction_and_stays_finite():
 
 def test_thrust_and_moment_limits():
     R = expm_so3(np.array([0.0, 2.0, 0.0]))         # thrust axis 115 deg away: u . R e3 < 0
-    b = AttitudeController()
+    b = controller()
     feed(b, HOVER, R, np.zeros(3))
     b.initialize(0.0)
     assert b.get("quad.f") == 0.0 and HOVER @ R[:, 2] < 0
-    b = AttitudeController()
+    b = controller()
     for k, x in (("f_max", 5.0), ("M_max", 0.1)):
         b.set(k, x)
     feed(b, HOVER, R, np.zeros(3))
@@ -161,7 +177,7 @@ def test_thrust_and_moment_limits():
 @pytest.mark.parametrize("name, value", [("eps", 0.0), ("k_R", -1.0), ("k_Omega", float("nan")), ("tau_d", -0.1),
                                          ("u_min", -1.0), ("J_Q[1,2]", 1e-3), ("J_Q[3,3]", -0.1), ("b1[1]", 0.0)])
 def test_bad_parameters_are_named(name, value):
-    b = AttitudeController()
+    b = controller()
     b.set(name, value)
     with pytest.raises(ParameterError) as e:
         b.initialize(0.0)
@@ -169,7 +185,7 @@ def test_bad_parameters_are_named(name, value):
 
 
 def test_upper_thrust_limit_below_the_lower_is_refused():
-    b = AttitudeController()
+    b = controller()
     b.set("f_min", 2.0), b.set("f_max", 1.0)
     with pytest.raises(ParameterError, match="f_max.*> f_min"):
         b.initialize(0.0)
@@ -201,7 +217,7 @@ def test_roll_back_and_re_evaluation_at_one_time_give_identical_outputs():
             seen.append([b.get(n) for n in outs])
         return seen
 
-    b = AttitudeController()
+    b = controller()
     feed(b, u_moving(0.0), np.eye(3), np.zeros(3))
     b.initialize(0.0)
     drive(b, 0, 10)
@@ -240,7 +256,7 @@ def test_a_zero_attitude_in_the_first_step_is_taken_for_an_input_not_set_yet():
     """FMPy's SSP runner starts every connector at 0.0: quad.R = 0 in the first step gives the
     outputs for the quadrotor at its desired attitude, not turning (f = u . b3_d, M = 0 at the
     first samples), with one warning; from the second step on it is an error."""
-    b = AttitudeController()
+    b = controller()
     feed(b, HOVER, np.eye(3), np.zeros(3))
     b.initialize(0.0)
     feed(b, HOVER, np.zeros((3, 3)), np.zeros(3))
@@ -254,7 +270,7 @@ def test_a_zero_attitude_in_the_first_step_is_taken_for_an_input_not_set_yet():
 
 
 def test_an_attitude_off_so3_after_the_first_step_is_an_error():
-    b = AttitudeController()
+    b = controller()
     feed(b, HOVER, np.eye(3), np.zeros(3))
     b.initialize(0.0)
     b.step(0.0, H)

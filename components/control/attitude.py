@@ -12,20 +12,27 @@ initialisation and in the first step it is taken for a connector not set yet (FM
 starts every connector at 0.0): the outputs are then the law's for the quadrotor at its desired
 attitude and not turning (f = u . b3_d, no moment but the desired rates' feedforward), with one
 warning (Block.not_yet_valid). NaN or Inf is always an error.
+
+Parameter `kernel`: "native" (default) runs the step in C (components/native/attitude.c, through
+attitude_native.py: the law, the differentiator, the finiteness and rotation checks); "numpy" runs
+AttitudeLaw below, the reference implementation. They agree to rounding (tests/test_control_attitude_native.py).
 """
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import native
 from ..block import Block
 from ..errors import NumericalError, ParameterError
 from ..interface import Interface, Variable, mat, variables, vec
 from ..manifold import E3, cross, hat, manifold_problem, normalize, vee
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
+from .attitude_native import NONFINITE, OFF_MANIFOLD, AttitudeKernel, memory_dict
 
 PARALLEL_TOL = 1e-6    # |b3 x b1| below this: the heading gives no b2 (see desired_attitude)
 
@@ -146,6 +153,7 @@ def attitude_interface() -> Interface:
     params = [plant[x] for x in mat("J_Q")]
     params += [Variable(k, "parameter", getattr(d, k), *PARAM_DOC[k]) for k in PARAM_DOC]
     params += variables(vec("b1"), "parameter", list(d.b1), "1", "desired heading: body x axis projected on the plane normal to u")
+    params.append(native.kernel_variable())
     inputs = variables(vec("u"), "input", [0.0, 0.0, 0.0], "N", "desired thrust vector (inertial frame)")
     inputs += [replace(plant[x], name=x.replace("quad[1]", "quad"), causality="input")
                for x in mat("quad[1].R") + vec("quad[1].Omega")]
@@ -169,6 +177,9 @@ class AttitudeController(Block):
     interface = attitude_interface()
     _U, _R, _OMEGA = vec("u"), mat("quad.R"), vec("quad.Omega")
     _OUT = tuple((name, vec("quad.M" if name == "M" else name)) for name in ("M", "e_R", "e_Omega", "b3_d"))
+    _READ = operator.itemgetter(*_U, *_R, *_OMEGA)                      # the native kernel's inputs, in order
+    _OUT_NAMES = ("quad.f", *(x for _, names in _OUT for x in names))   # and its outputs
+    _FALLBACK = "the outputs are those for the quadrotor at its desired attitude, not turning,"
 
     def params(self) -> AttitudeParams:
         J = np.array(self.param_vector(mat("J_Q"))).reshape(3, 3)
@@ -176,9 +187,15 @@ class AttitudeController(Block):
         kw = dict(zip(PARAM_DOC, self.param_vector(PARAM_DOC)))
         return AttitudeParams(J_Q=J, b1=tuple(self.param_vector(vec("b1"))), **kw)
 
-    def setup(self, start_time: float) -> None:
+    def build(self) -> None:
+        """The law, and for kernel = "native" its compiled kernel (else None)."""
         self._law = AttitudeLaw(self.params())
-        self._before = self._mem = AttitudeLaw.initial_memory()
+        kernel = native.check_kernel(self.values["kernel"])
+        self._kernel = AttitudeKernel(self._law.a, self._law.b1, PARALLEL_TOL) if kernel == "native" else None
+
+    def setup(self, start_time: float) -> None:
+        self.build()
+        self._before = self._mem = AttitudeLaw.initial_memory()    # the numpy kernel's; the C one has its own
         self._clock = float(start_time)
         self.evaluate()
 
@@ -187,28 +204,65 @@ class AttitudeController(Block):
         self.evaluate()
 
     def evaluate(self) -> None:
+        if self._kernel is not None:
+            return self.evaluate_native()
         v, t = self.values, self._clock
         u = np.array([v[k] for k in self._U], dtype=float)
         R = np.array([v[k] for k in self._R], dtype=float).reshape(3, 3)
         Om = np.array([v[k] for k in self._OMEGA], dtype=float)
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(R)) and np.all(np.isfinite(Om))):
-            raise NumericalError(f"AttitudeController: non-finite input at t = {t:.6g} s")
+            raise self.non_finite(t)
         if self._mem["t"] is None or t != self._mem["t"]:
             self._before = self._mem
         self._mem = self._law.desired(self._before, t, u)
-        problem = manifold_problem("quad.R", R, "R")
-        if self.not_yet_valid(problem and f"{problem} (t = {t:.6g} s)",
-                              "the outputs are those for the quadrotor at its desired attitude, not turning,"):
+        if self.attitude_not_yet_valid(R, t):
             R, Om = self._mem["R_d"], np.zeros(3)
         out = self._law(self._mem, u, R, Om)
         v["quad.f"] = out["f"]
         for name, names in self._OUT:
             v.update(zip(names, out[name].tolist()))
 
+    def evaluate_native(self) -> None:
+        """evaluate in C: one call unless quad.R is flagged, then numpy's manifold_problem decides."""
+        k, t = self._kernel, self._clock
+        k.inputs[0] = t
+        k.inputs[1:] = self._READ(self.values)
+        code = k.step()
+        if code == NONFINITE:
+            raise self.non_finite(t)
+        if code == OFF_MANIFOLD:
+            if self.attitude_not_yet_valid(k.R(), t):
+                k.at_desired()
+            else:                                   # flagged inside the margin, a rotation to numpy
+                k.law()
+        self.values.update(zip(self._OUT_NAMES, k.out.tolist()))
+
+    @staticmethod
+    def non_finite(t: float) -> NumericalError:
+        return NumericalError(f"AttitudeController: non-finite input at t = {t:.6g} s")
+
+    def attitude_not_yet_valid(self, R: np.ndarray, t: float) -> bool:
+        """Block.not_yet_valid for the attitude input: False if quad.R is a rotation."""
+        problem = manifold_problem("quad.R", R, "R")
+        return self.not_yet_valid(problem and f"{problem} (t = {t:.6g} s)", self._FALLBACK)
+
+    def memory(self) -> dict:
+        """The differentiator's memory now, as AttitudeLaw's dict (whichever kernel runs)."""
+        return self._mem if self._kernel is None else memory_dict(self._kernel.memories()[1])
+
     def hidden_state(self):
-        return {"before": self._before, "mem": self._mem, "clock": self._clock} if self.initialized else None
+        if not self.initialized:
+            return None
+        if self._kernel is None:
+            return {"before": self._before, "mem": self._mem, "clock": self._clock}
+        before, mem = self._kernel.memories()      # float64 arrays in attitude_native's layout
+        return {"before": before, "mem": mem, "clock": self._clock}
 
     def restore_hidden_state(self, hidden) -> None:
         if hidden is not None:
-            self._law = AttitudeLaw(self.params())
-            self._before, self._mem, self._clock = hidden["before"], hidden["mem"], hidden["clock"]
+            self.build()
+            self._clock = hidden["clock"]
+            if self._kernel is None:
+                self._before, self._mem = hidden["before"], hidden["mem"]
+            else:
+                self._kernel.restore(hidden["before"], hidden["mem"])

@@ -1,0 +1,414 @@
+"""The AttitudeController's C kernel (kernel = "native") against the numpy reference (kernel = "numpy").
+
+Both run the same formulas in the same order, so they differ by rounding only: numpy's 3x3 products and
+norms may sum in another order or fuse multiply-adds (BLAS), C does neither (-ffp-contract=off).
+Tolerances: |native - numpy| <= TOL U * scale, U = 2.2e-16 the double rounding unit, TOL = 32, with the
+scale of each quantity from how the formulas propagate a rounding error (c: below):
+  b3_d = u / |u|                        1
+  f = u . R e3                          |u|
+  R_d, e_R                              c
+  Omega_d (a difference of R_d over dt) c / dt
+  dOmega_d (a second one)               c / dt^2
+  e_Omega = Omega - R^T R_d Omega_d     s = 1 + |Omega| + |Omega_d| + c / dt
+  M: the gains amplify those errors: k_R / eps^2 (up to 2500 here) e_R's, k_Omega / eps e_Omega's,
+     |J| the feedforward J (hat(Omega) R^T R_d Omega_d - R^T R_d dOmega_d):
+                                        (k_R / eps^2) c + (k_Omega / eps) s + |J| (s (|Omega| + 1) + c / dt^2)
+dt is the smallest step so far. c is the largest amplification so far (the filters carry an error on):
+1 / |b3 x heading| (desired_attitude normalizes b2 = b3 x heading) times k + |dk/dth|, k = th / sin(th)
+(log_so3 of the turn th between consecutive R_d; `conditioning`). Measured maxima over 400 seeded sequences (seeds
+0-399), in U * scale: R_d 1.9, dOmega_d 1.3, e_R 1.1, M 1.0, f 1.0, b3_d 1.0, Omega_d 0.8, e_Omega 0.8.
+TOL = 32 is 16 times the largest, so that another BLAS passes, and far below any error of the law:
+mutations of attitude.c (a wrong sample count, the same-clock rule dropped, the heading order, a limit
+or the dOmega_d feedforward dropped, tau_d off by 1e-4) moved the outputs by 1e9 TOL or more, and
+dropping log_so3's th^2 / 6 (a relative 1.7e-9 at most) by 19 TOL. Sequences with c > 1e4 (a turn
+within about 0.02 rad of pi, where log_so3 is undefined) are left out of the random test: 2 of 400.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from components.control.attitude import PARALLEL_TOL, AttitudeController
+from components.control.attitude_native import N_MEMORY, ROTATION_FLAG_TOL, AttitudeKernel, memory_dict
+from components.errors import NumericalError, ParameterError
+from components.interface import mat, vec
+from components.manifold import MANIFOLD_TOL, expm_so3, normalize
+from fmus.adapter import decode, encode
+
+U = np.finfo(float).eps
+TOL = 32                          # in units of U, on the scales of the module docstring
+COND_MAX = 1e4                    # sequences amplifying rounding by more are left out (module docstring)
+OUTPUTS = [v.name for v in AttitudeController.interface.of("output")]
+HOVER = np.array([0.0, 0.0, 0.755 * 9.81])
+
+
+def feed(b, u, R, Om):
+    for names, x in ((vec("u"), u), (mat("quad.R"), np.asarray(R).ravel()), (vec("quad.Omega"), Om)):
+        for k, xi in zip(names, x):
+            b.set(k, float(xi))
+
+
+def outputs(b) -> dict:
+    return {name: b.get(name) for name in OUTPUTS}
+
+
+def controller(kernel: str, **params) -> AttitudeController:
+    b = AttitudeController()
+    b.set("kernel", kernel)
+    for k, x in params.items():
+        b.set(k, x)
+    return b
+
+
+def random_params(rng) -> dict:
+    """Gains around the defaults, the limits on or off, the filter on or off, a random heading."""
+    p = dict(k_R=rng.uniform(0.1, 1.0), k_Omega=rng.uniform(0.02, 0.3), eps=rng.uniform(0.02, 0.1),
+             tau_d=rng.choice([0.0, rng.uniform(1e-3, 2e-2)]), u_min=rng.choice([1e-3, 0.5]))
+    if rng.random() < 0.5:
+        p.update(f_min=rng.uniform(0.0, 2.0), M_max=rng.uniform(0.01, 0.3))
+        p["f_max"] = p["f_min"] + rng.uniform(1.0, 8.0)
+    b1 = rng.normal(size=3) if rng.random() < 0.5 else np.array([1.0, 0.0, 0.0])
+    p.update({f"b1[{i}]": float(x) for i, x in enumerate(b1, 1)})
+    return p
+
+
+def random_events(rng, n: int, b1: np.ndarray) -> list:
+    """(kind, h, u, R, Omega): 'step' with step size h, or 'again' (new inputs at the same clock:
+    `get` after setting them). u: random, turning smoothly, below u_min, zero, along the heading (the
+    fallback heading) or a jump, each between two smooth ones. The jumps and the heading's sign keep the
+    thrust axis within 90 deg of the smooth demand's: a thrust axis jumping onto the heading from more
+    than 90 deg away turns R_d by pi exactly (b2 reverses), where log_so3 is undefined and both kernels
+    give rounding noise."""
+    events, axis0, base = [], rng.normal(size=3), rng.normal(size=3) * 3 + HOVER
+    w = rng.normal(size=3) * rng.choice([7.0, 0.3])      # slow: turns below 1e-4 rad, log_so3 near 0
+    r = 1.0
+    for k in range(n):
+        t = k * 1e-3
+        u = smooth = base + 2.0 * np.sin(w * t)
+        r = rng.random() if r >= 0.15 else 1.0
+        if r < 0.05:
+            u = rng.normal(size=3) * 1e-4               # below u_min: keeps the last direction
+        elif r < 0.08:
+            u = np.zeros(3)
+        elif r < 0.12:
+            u = 4.0 * np.sign(b1 @ smooth) * b1 / np.linalg.norm(b1)
+        elif r < 0.15:
+            u = rng.normal(size=3) * 10.0
+            u = u * np.sign(u @ smooth)
+        R = expm_so3(axis0 + rng.normal(size=3) * 0.3 * (k % 3))
+        Om = rng.normal(size=3) * rng.choice([0.0, 0.5, 5.0])
+        kind = "again" if rng.random() < 0.15 else "step"
+        h = rng.choice([1e-3, 2e-3, rng.uniform(1e-4, 5e-3)])
+        events.append((kind, h, u, R, Om))
+    return events
+
+
+def memories(b) -> tuple[dict, dict]:
+    """The differentiator's two memories (before, mem) as the numpy law's dicts, either kernel."""
+    h = b.hidden_state()
+    return tuple(m if isinstance(m, dict) else memory_dict(m) for m in (h["before"], h["mem"]))
+
+
+def run(kernel: str, params: dict, events, t0: float = 0.0):
+    """After initialisation and after each event: outputs, memories, the smallest step so far, u, Omega."""
+    b = controller(kernel, **params)
+    _, h, u, R, Om = events[0]
+    feed(b, u, R, Om)
+    b.initialize(t0)
+    t, dt_min = t0, np.inf
+    seen = [(outputs(b), memories(b), dt_min, u, Om)]
+    for kind, h, u, R, Om in events[1:]:
+        feed(b, u, R, Om)
+        if kind == "step":
+            b.step(t, h)
+            t, dt_min = t + h, min(dt_min, h)
+        seen.append((outputs(b), memories(b), dt_min, u, Om))
+    return b, seen
+
+
+def rotation_angle(before: dict, mem: dict) -> float:
+    """The angle between the two desired attitudes the differentiator takes the log of (0: none)."""
+    if before["R_d"] is None or not mem["t"] > before["t"]:
+        return 0.0
+    return float(np.arccos(np.clip(0.5 * (np.trace(before["R_d"].T @ mem["R_d"]) - 1.0), -1.0, 1.0)))
+
+
+def conditioning(before: dict, mem: dict, b1: np.ndarray) -> tuple[int, float]:
+    """Which heading desired_attitude took for mem's R_d (0: b1, 1: the fallback, 2: a coordinate axis),
+    and by how much the step amplifies rounding: 1 / |b3 x heading| (b2's normalization) times log_so3's
+    k + |dk/dth| for the turn th between the two R_d (log_so3 = k(th) vee(R), k = th / sin th: an error
+    U in vee(R) gives k U, one in the trace U / sin th in th, so k' U in the result)."""
+    b3 = mem["b3"]
+    fallback = before["R_d"][:, 0] if before["R_d"] is not None else b1
+    for which, heading in enumerate((b1, fallback, np.eye(3)[np.argmin(np.abs(b3))])):
+        n = np.linalg.norm(np.cross(b3, heading))
+        if n >= PARALLEL_TOL:
+            break
+    th = rotation_angle(before, mem)
+    k = th / np.sin(th) if th > 1e-4 else 1.0
+    dk = (np.sin(th) - th * np.cos(th)) / np.sin(th)**2 if th > 1e-4 else th / 3.0
+    return which, (k + abs(dk)) / n
+
+
+def heading(params: dict) -> np.ndarray:
+    return normalize(np.array([params.get(f"b1[{i}]", x) for i, x in enumerate((1.0, 0.0, 0.0), 1)]))
+
+
+def deviations(params: dict, a, b) -> dict:
+    """max |native - numpy| / scale per quantity over a run, in units of U (scales: module docstring)."""
+    J = np.array([params.get(k, AttitudeController.interface[k].start) for k in mat("J_Q")]).reshape(3, 3)
+    kR, kOm, eps, nJ = params["k_R"], params["k_Omega"], params["eps"], np.linalg.norm(J, 2)
+    worst, c = {}, 1.0
+    for (out_a, mem_a, dt, u, Om), (out_b, mem_b, *_) in zip(a, b):
+        for m_a, m_b in zip(mem_a, mem_b):
+            assert (m_a["samples"], m_a["t"]) == (m_b["samples"], m_b["t"])
+        c = max(c, conditioning(*mem_b, heading(params))[1])      # remembered: the filters carry errors on
+        mem_a, mem_b = mem_a[1], mem_b[1]
+        c_dt = 0.0 if np.isinf(dt) else c / dt
+        nOm, nOmd = np.linalg.norm(Om), np.linalg.norm(mem_b["Omega_d"])
+        s_om = 1.0 + nOm + nOmd + c_dt
+        scales = {"b3_d": 1.0, "e_R": c, "e_Omega": s_om, "quad.f": max(np.linalg.norm(u), 1.0),
+                  "quad.M": kR / eps**2 * c + kOm / eps * s_om + nJ * (s_om * (nOm + 1.0) + c_dt / dt)}
+        for name, scale in scales.items():
+            names = [name] if name == "quad.f" else vec(name)
+            worst[name] = max(worst.get(name, 0.0), max(abs(out_a[k] - out_b[k]) for k in names) / scale / U)
+        if mem_b["R_d"] is not None:
+            for name, scale in (("R_d", c), ("Omega_d", max(c_dt, 1.0)), ("dOmega_d", max(c_dt / dt, 1.0))):
+                worst[name] = max(worst.get(name, 0.0), np.max(np.abs(mem_a[name] - mem_b[name])) / scale / U)
+    return worst
+
+
+def sequence(seed: int, n: int = 60):
+    rng = np.random.default_rng(seed)
+    params = random_params(rng)
+    return params, random_events(rng, n, np.array([params[f"b1[{i}]"] for i in (1, 2, 3)]))
+
+
+def test_native_matches_numpy_on_random_sequences():
+    """120 seeded sequences of 60 events, the limits on or off, tau_d 0 or not (module docstring:
+    tolerances, measured maxima, the sequences left out); every branch of the law is taken."""
+    worst, left_out, seen = {}, 0, dict.fromkeys(("M at M_max", "f at f_min", "f at f_max", "u below u_min",
+                                                   "again", "tau_d = 0", "samples = 3", "fallback heading",
+                                                   "small angle"), 0)
+    for seed in range(120):
+        params, events = sequence(seed)
+        _, ref = run("numpy", params, events)
+        if max(conditioning(*m, heading(params))[1] for _, m, *_ in ref) > COND_MAX:
+            left_out += 1
+            continue
+        _, got = run("native", params, events)
+        for name, d in deviations(params, got, ref).items():
+            worst[name] = max(worst.get(name, 0.0), d)
+        for (out, mems, _, u, _), (kind, *_) in zip(ref, events):
+            M = np.array([out[k] for k in vec("quad.M")])
+            seen["M at M_max"] += bool(params.get("M_max")) and np.max(np.abs(M)) == params["M_max"]
+            seen["f at f_min"] += out["quad.f"] == params.get("f_min", 0.0)
+            seen["f at f_max"] += out["quad.f"] == params.get("f_max")
+            seen["u below u_min"] += np.linalg.norm(u) <= params["u_min"]
+            seen["again"] += kind == "again"
+            seen["tau_d = 0"] += params["tau_d"] == 0.0
+            seen["samples = 3"] += mems[1]["samples"] == 3
+            seen["fallback heading"] += conditioning(*mems, heading(params))[0] == 1
+        seen["small angle"] += sum(0.0 < rotation_angle(*m) < 1e-4 for _, m, *_ in ref)
+    assert left_out <= 3, left_out
+    assert min(seen.values()) >= 20, seen                 # every branch was taken, many times
+    assert max(worst.values()) <= TOL, worst
+
+
+def test_heading_fallbacks_match():
+    """u along the heading b1 = e1 right after hovering: the fallback heading (last R_d's x axis) is along
+    b3 too, so the coordinate axis least aligned with b3 is used (R_d turns by 120 deg); then u along
+    -b1 (the fallback heading), zero (the last direction kept), and back to hover."""
+    us = [HOVER, HOVER, 4.0 * np.eye(3)[0], 4.0 * np.eye(3)[0], -4.0 * np.eye(3)[0], np.zeros(3), HOVER, HOVER]
+    events = [("step", 1e-3, u, np.eye(3), np.array([0.1, -0.2, 0.3])) for u in us]
+    params = dict(k_R=0.6, k_Omega=0.12, eps=0.04, tau_d=0.0, u_min=1e-3)
+    _, ref = run("numpy", params, events)
+    _, got = run("native", params, events)
+    assert max(deviations(params, got, ref).values()) <= TOL
+    assert [conditioning(*m, heading(params))[0] for _, m, *_ in ref] == [0, 0, 2, 1, 1, 1, 0, 0]
+    assert np.allclose(ref[2][1][1]["R_d"], [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def started(kernel: str, steps: int = 3, **params) -> AttitudeController:
+    b = controller(kernel, **params)
+    feed(b, HOVER, np.eye(3), np.zeros(3))
+    b.initialize(0.0)
+    R = expm_so3(np.array([0.2, -0.1, 0.05]))
+    for k in range(steps):
+        feed(b, HOVER + [0.1 * k, 0.0, 0.0], R, np.array([0.1, 0.0, -0.2]))
+        b.step(k * 1e-3, 1e-3)
+    return b
+
+
+def outcome(call) -> tuple:
+    """(exception type, message) of call(), or (None, its result)."""
+    try:
+        return None, call()
+    except Exception as e:  # noqa: BLE001: the point is to compare whatever is raised
+        return type(e), str(e)
+
+
+@pytest.mark.parametrize("where", ["u[2]", "quad.R[1,3]", "quad.Omega[3]"])
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_inputs_raise_the_same_error_and_change_nothing(where, bad):
+    results = {}
+    for kernel in ("native", "numpy"):
+        b = controller(kernel)                          # at initialisation
+        feed(b, HOVER, np.eye(3), np.zeros(3))
+        b.set(where, bad)
+        at_init = outcome(lambda: b.initialize(0.0))
+        b = started(kernel)                             # after three steps
+        b.set(where, bad)
+        later = outcome(lambda: b.step(3e-3, 1e-3))
+        feed(b, HOVER, np.eye(3), np.zeros(3))          # valid again: the failed step left no trace
+        b.step(3e-3, 1e-3)
+        results[kernel] = (at_init, later, outputs(b), memories(b)[1]["samples"])
+    assert results["native"][:2] == results["numpy"][:2]
+    assert results["native"][0] == (NumericalError, "AttitudeController: non-finite input at t = 0 s")
+    assert results["native"][1] == (NumericalError, "AttitudeController: non-finite input at t = 0.004 s")
+    assert results["native"][3] == results["numpy"][3] == 3
+    for k in OUTPUTS:
+        assert results["native"][2][k] == pytest.approx(results["numpy"][2][k], rel=1e-12, abs=1e-12)
+
+
+def scaled(axis: int, err: float) -> np.ndarray:
+    """I with one axis scaled so that max |R^T R - I| = err (to rounding)."""
+    R = np.eye(3)
+    R[axis, axis] = np.sqrt(1.0 + err)
+    return R
+
+
+OFF = {"zero": np.zeros((3, 3)), "1.001 I": 1.001 * np.eye(3), "-I": -np.eye(3), "reflection": np.diag([1.0, 1.0, -1.0]),
+       "just outside": scaled(1, 1.5e-6)}
+
+
+@pytest.mark.parametrize("name", list(OFF))
+def test_attitude_off_so3_same_warning_fallback_and_error(name):
+    """Before the first step completed: the same warning and the fallback outputs (at the desired
+    attitude, not turning); after: the same NumericalError."""
+    R, results = OFF[name], {}
+    for kernel in ("native", "numpy"):
+        b = controller(kernel)
+        feed(b, HOVER + [1.0, 0.5, 0.0], R, np.array([0.3, 0.2, 0.1]))
+        b.initialize(0.0)
+        init = outputs(b)
+        feed(b, HOVER + [1.2, 0.4, 0.0], R, np.array([0.3, 0.2, 0.1]))
+        b.step(0.0, 1e-3)
+        first = outputs(b)
+        said = b.drain_warnings()
+        results[kernel] = (init, first, said, outcome(lambda: b.step(1e-3, 1e-3)))
+    native, ref = results["native"], results["numpy"]
+    assert native[2] == ref[2] and len(ref[2]) == 1 and "quad.R is not a rotation" in ref[2][0]
+    assert native[3] == ref[3] and ref[3][0] is NumericalError and "t = 0.002 s" in ref[3][1]
+    for got, want in zip(native[:2], ref[:2]):
+        for k in OUTPUTS:
+            assert got[k] == pytest.approx(want[k], rel=1e-12, abs=1e-12), k
+
+
+@pytest.mark.parametrize("err, flagged", [(ROTATION_FLAG_TOL + 5e-13, True), (MANIFOLD_TOL - 2e-15, True),
+                                          (0.5 * MANIFOLD_TOL, False)])
+def test_attitude_just_inside_the_tolerance_is_a_rotation_for_both(err, flagged, monkeypatch):
+    """Within 1e-12 of MANIFOLD_TOL the C check flags quad.R and numpy's manifold_problem decides:
+    a rotation, so the law runs on quad.R as given (AttitudeKernel.law), without a warning or error."""
+    calls, law = [], AttitudeKernel.law
+    monkeypatch.setattr(AttitudeKernel, "law", lambda k: calls.append(1) or law(k))
+    R = scaled(2, err)
+    for kernel in ("native", "numpy"):
+        b = started(kernel)
+        feed(b, HOVER, R, np.array([0.3, 0.2, 0.1]))
+        b.step(3e-3, 1e-3)
+        assert b.drain_warnings() == []
+        if kernel == "native":
+            got = outputs(b)
+    for k in OUTPUTS:
+        assert got[k] == pytest.approx(outputs(b)[k], rel=1e-12, abs=1e-12), k
+    assert got["quad.f"] == pytest.approx(HOVER[2] * R[2, 2], rel=1e-15)    # quad.R's thrust axis
+    assert len(calls) == flagged
+
+
+def test_state_round_trip_through_the_fmu_encoding():
+    """get_state, JSON (as the FMU adapter stores it), set_state into the same and a fresh instance:
+    the continuation is identical, and the memory is the numpy kernel's to rounding."""
+    def drive(b, k0, k1):
+        seen = []
+        for k in range(k0, k1):
+            feed(b, HOVER + [np.sin(0.1 * k), 0.0, 0.0], expm_so3(np.array([0.01 * k, 0.0, 0.02])), np.array([0.1, 0.0, -0.2]))
+            b.step(k * 1e-3, 1e-3)
+            seen.append(outputs(b))
+        return seen
+
+    b, ref = started("native"), started("numpy")
+    drive(b, 3, 10)
+    drive(ref, 3, 10)
+    state = json.loads(json.dumps(encode(b.get_state())))
+    hidden = state["hidden"]
+    assert [hidden[k]["dtype"] for k in ("before", "mem")] == ["<f8", "<f8"]
+    assert [hidden[k]["shape"] for k in ("before", "mem")] == [[N_MEMORY], [N_MEMORY]]
+    for m_native, m_numpy in zip(memories(b), memories(ref)):
+        assert m_native["samples"] == m_numpy["samples"] == 3 and m_native["t"] == m_numpy["t"]
+        for k in ("R_d", "Omega_d", "dOmega_d", "b3"):
+            np.testing.assert_allclose(m_native[k], m_numpy[k], rtol=0, atol=1e-9)
+    first = drive(b, 10, 30)
+    for target in (b, AttitudeController()):
+        target.set_state(decode(state))
+        assert target.values["kernel"] == "native" and drive(target, 10, 30) == first
+    fresh = AttitudeController()                    # a state taken before initialisation
+    fresh.set_state(decode(json.loads(json.dumps(encode(controller("native").get_state())))))
+    assert not fresh.initialized
+
+
+def test_instances_are_independent():
+    """Two native instances with different gains stepped interleaved: each as when run alone."""
+    params, events = sequence(3, 30)
+    other = dict(params, k_R=2 * params["k_R"])
+    alone = [run("native", p, events)[1] for p in (params, other)]
+    pair = [controller("native", **p) for p in (params, other)]
+    for b in pair:
+        feed(b, *events[0][2:])
+        b.initialize(0.0)
+    t, together = 0.0, [[(outputs(b),) for b in pair]]
+    for kind, h, u, R, Om in events[1:]:
+        for b in pair:
+            feed(b, u, R, Om)
+            if kind == "step":
+                b.step(t, h)
+        t += h if kind == "step" else 0.0
+        together.append([(outputs(b),) for b in pair])
+    for j in range(2):
+        assert [x[0] for x in alone[j]] == [row[j][0] for row in together]
+
+
+def test_kernel_parameter():
+    assert AttitudeController.interface["kernel"].start == "native"
+    b = controller("fortran")
+    with pytest.raises(ParameterError) as e:
+        b.initialize(0.0)
+    assert e.value.name == "kernel"
+
+
+def test_closed_loop_paper_nominal_native_against_numpy(tmp_path):
+    """paper_nominal, direct backend, 2 s, all four attitude controllers on either kernel. Measured:
+    max load-position difference 4.7e-15 m. Bound 1e-12 m: rounding-level differences of the moments
+    (a few U per step) stay at rounding level through the stable loop, while a real change of one
+    controller is seen far above it (measured: eps of att1 changed by 1 part in 1e9, 1.1e-10 m; a
+    filter of tau_d = 1 ns on att1, 9.3e-9 m)."""
+    from fmpy.util import read_csv
+
+    from orchestrator.run import run_scenario
+    from orchestrator_fixtures import SCENARIOS
+
+    def load_x(kernel):
+        r = run_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / kernel, ("stop_time=2", f"att*.kernel={kernel}"),
+                         "direct")
+        assert r.status == "ok", r.error
+        res = read_csv(r.csv)
+        return np.array([res[f"plant.load.x[{i}]"] for i in (1, 2, 3)])
+
+    bad = run_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / "bad", ("stop_time=2", "att*.kernel=fortran"),
+                       "direct")
+    assert bad.status == "failed" and "kernel" in bad.error          # the setting reaches the four instances
+    native, ref = load_x("native"), load_x("numpy")
+    assert native.shape[1] == 201
+    assert np.max(np.abs(native - ref)) <= 1e-12
