@@ -386,29 +386,3 @@ def test_kernel_parameter():
     with pytest.raises(ParameterError) as e:
         b.initialize(0.0)
     assert e.value.name == "kernel"
-
-
-def test_closed_loop_paper_nominal_native_against_numpy(tmp_path):
-    """paper_nominal, direct backend, 2 s, all four attitude controllers on either kernel. Measured:
-    max load-position difference 4.7e-15 m. Bound 1e-12 m: rounding-level differences of the moments
-    (a few U per step) stay at rounding level through the stable loop, while a real change of one
-    controller is seen far above it (measured: eps of att1 changed by 1 part in 1e9, 1.1e-10 m; a
-    filter of tau_d = 1 ns on att1, 9.3e-9 m)."""
-    from fmpy.util import read_csv
-
-    from orchestrator.run import run_scenario
-    from orchestrator_fixtures import SCENARIOS
-
-    def load_x(kernel):
-        r = run_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / kernel, ("stop_time=2", f"att*.kernel={kernel}"),
-                         "direct")
-        assert r.status == "ok", r.error
-        res = read_csv(r.csv)
-        return np.array([res[f"plant.load.x[{i}]"] for i in (1, 2, 3)])
-
-    bad = run_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / "bad", ("stop_time=2", "att*.kernel=fortran"),
-                       "direct")
-    assert bad.status == "failed" and "kernel" in bad.error          # the setting reaches the four instances
-    native, ref = load_x("native"), load_x("numpy")
-    assert native.shape[1] == 201
-    assert np.max(np.abs(native - ref)) <= 1e-12

@@ -1,4 +1,5 @@
-"""Reference trajectories: analytic derivatives, attitudes on SO(3), smooth start, bad parameters."""
+"""Reference trajectories: analytic derivatives, attitudes on SO(3), smooth start, bad parameters; the
+compiled kernel (kernel = "native") against Trajectory.evaluate (the numpy reference)."""
 from __future__ import annotations
 
 import math
@@ -6,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from components.control.reference import POS_NAMES, RATE_NAMES, Reference, Trajectory
+from components.control.reference import HEADINGS, POS_NAMES, RATE_NAMES, TRAJECTORIES, Reference, Trajectory
 from components.errors import ParameterError
 from components.interface import mat, vec
 from components.manifold import E3, orthonormality_error, vee
@@ -115,15 +116,17 @@ def _outputs(b):
     return [b.get(v.name) for v in b.interface.of("output")]
 
 
-def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back():
+@pytest.mark.parametrize("kernel", ["native", "numpy"])
+def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back(kernel):
+    """numpy: Trajectory.evaluate exactly; native: to the tolerance of the tests below (R: 1e-15)."""
     b = Reference()
-    for k, v in (("trajectory", "circle"), ("ramp_time", 1.0), ("radius", 2.0)):
+    for k, v in (("trajectory", "circle"), ("ramp_time", 1.0), ("radius", 2.0), ("kernel", kernel)):
         b.set(k, v)
     b.initialize(0.5)
-    traj = b.trajectory()
-    assert np.allclose([b.get(k) for k in vec("ref.x")], traj.evaluate(0.5)["x"], rtol=0, atol=0)
+    traj, atol = b.trajectory(), 0.0 if kernel == "numpy" else 1e-15
+    assert np.allclose([b.get(k) for k in vec("ref.x")], traj.evaluate(0.5)["x"], rtol=0, atol=atol)
     b.step(0.5, 0.01)
-    assert np.allclose([b.get(k) for k in mat("ref.R")], traj.evaluate(0.51)["R"].ravel(), rtol=0, atol=0)
+    assert np.allclose([b.get(k) for k in mat("ref.R")], traj.evaluate(0.51)["R"].ravel(), rtol=0, atol=atol)
     state = b.get_state()
     first = []
     for k in range(5):
@@ -136,3 +139,87 @@ def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back()
             target.step(0.51 + 0.01 * k, 0.01)
             again.append(_outputs(target))
         assert again == first
+
+
+# -- the native kernel against numpy ---------------------------------------------------------------
+# Both run the same Taylor arithmetic in the same order; they differ where numpy's libm (sin, cos,
+# arctan2) or its matrix-product summation differ from C's: by rounding. The tolerance on an output
+# of derivative order k (x, R: 0 ... s, dddOmega: 4) is TOL U times its scale, U = 2.2e-16:
+#   position:  L (1 + W)^k, L = 1 + max |x_d| (the size of the terms), W the fastest rate of the
+#              trajectory: max |psi'|, the path's angular rate (0.4 pi for paper, |speed| / radius for
+#              circle), 1 / ramp_time (the warped clock's derivatives grow as ramp_time^-k);
+#   heading:   (1 + W)^k for Omega ... dddOmega (psi's derivatives: sums of terms ~ W^k that cancel
+#              to 0 on a steady circle), 1 + pi + |yaw| for R (cos, sin of psi = atan2 + yaw).
+# Measured max over 1000 seeded trajectories (seeds 0-999, 105 times each): 4.4 U (dddOmega); the
+# position derivatives came out bitwise equal. TOL = 64 is 14 times that.
+TOL = 64
+U = np.finfo(float).eps
+GROUPS = [(n, vec(f"ref.{n}")) for n in POS_NAMES] + [("R", mat("ref.R"))] + [(n, vec(f"ref.{n}")) for n in RATE_NAMES]
+
+
+def random_trajectory(rng) -> dict:
+    """Parameters of a random trajectory: any kind and heading (some refused), smooth start or not."""
+    p = {"trajectory": str(rng.choice(TRAJECTORIES)), "heading": str(rng.choice(HEADINGS)),
+         "yaw": float(rng.uniform(-4.0, 4.0)), "radius": float(rng.uniform(0.2, 5.0)),
+         "speed": float(rng.uniform(-3.0, 3.0)), "ramp_time": float(rng.choice([0.0, rng.uniform(0.1, 5.0)]))}
+    direction = rng.normal(size=3) if rng.random() < 0.8 else np.array([0.0, 0.0, rng.normal()])  # vertical: no tangent
+    vectors = {"center": rng.normal(size=3) * 3.0, "direction": direction}
+    if rng.random() < 0.5:
+        p["ramp_from_point"] = True
+        vectors["ramp_from"] = rng.normal(size=3) * 3.0
+    p.update({f"{name}[{i}]": float(x) for name, v in vectors.items() for i, x in enumerate(v, 1)})
+    return p
+
+
+def published(params: dict, kernel: str, times) -> np.ndarray | tuple:
+    """Outputs (times x groups x components, R padded) of a block on `kernel`, or its error."""
+    b = Reference()
+    for k, x in {**params, "kernel": kernel}.items():
+        b.set(k, x)
+    try:
+        b.initialize(0.0)
+    except ParameterError as e:
+        return type(e), e.name, str(e)
+    out = []
+    for t in times:
+        b.publish(float(t))
+        out.append([[b.values[x] for x in names] + [0.0] * (9 - len(names)) for _, names in GROUPS])
+    return np.array(out)
+
+
+def scales(params: dict, ref: np.ndarray) -> np.ndarray:
+    T = params["ramp_time"]
+    path_rate = {"paper": 0.4 * np.pi, "circle": abs(params["speed"]) / params["radius"]}.get(params["trajectory"], 0.0)
+    W = max(np.max(np.abs(ref[:, 6])), 1.0 / T if T > 0 else 0.0, path_rate)      # ref[:, 6]: Omega
+    L = 1.0 + np.max(np.abs(ref[:, 0]))
+    return np.array([L * (1.0 + W)**k for k in range(5)] + [1.0 + np.pi + abs(params["yaw"])]
+                    + [(1.0 + W)**k for k in range(1, 5)])
+
+
+def test_native_matches_numpy_on_random_trajectories():
+    """300 seeded trajectories, each at t <= 0, at and just before the end of the ramp, 1000 s, and 100
+    random times up to 10 s after the ramp; a refused trajectory raises the same error on both."""
+    worst, refused = 0.0, 0
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        params = random_trajectory(rng)
+        T = params["ramp_time"]
+        times = np.concatenate([[-1.0, 0.0, T, T * (1 - 1e-12), 1e3], rng.uniform(-0.5, T + 10.0, 100)])
+        ref, got = published(params, "numpy", times), published(params, "native", times)
+        if isinstance(ref, tuple):
+            assert got == ref
+            refused += 1
+            continue
+        d = np.max(np.abs(got - ref), axis=(0, 2)) / scales(params, ref) / U
+        worst = max(worst, float(np.max(d)))
+    assert 0 < refused < 60
+    assert worst <= TOL, worst
+
+
+def test_kernel_parameter():
+    assert Reference.interface["kernel"].start == "native"
+    b = Reference()
+    b.set("kernel", "fortran")
+    with pytest.raises(ParameterError) as e:
+        b.initialize(0.0)
+    assert e.value.name == "kernel"

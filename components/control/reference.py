@@ -19,6 +19,10 @@ full speed at t = T with every derivative continuous, and lags the unwarped path
 With `ramp_from_point`, x_d also starts at `ramp_from` (e.g. the load's initial position): the
 offset (ramp_from - path(0)) fades out as 1 - S(t/T), S(x) = 126x^5 - 420x^6 + 540x^7 - 315x^8 + 70x^9
 (first four derivatives zero at both ends), so the desired snap stays continuous.
+
+Parameter `kernel`: "native" (default) evaluates the trajectory in C (components/native/reference.c,
+through reference_native.py: the same Taylor arithmetic on scalar series); "numpy" runs
+Trajectory.evaluate, the reference implementation. They agree to rounding (tests/test_reference.py).
 """
 from __future__ import annotations
 
@@ -27,13 +31,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import native
 from ..block import Block
 from ..errors import ParameterError
 from ..interface import Interface, Variable, mat, variables, vec
 from ..manifold import axis_rotation
+from .reference_native import ReferenceKernel
 from .taylor import Taylor, atan2, lift, polyval, sin_cos, stack
 
-TRAJECTORIES = ("paper", "hover", "line", "circle")
+TRAJECTORIES = ("paper", "hover", "line", "circle")      # in this order, reference.c's kinds 0-3
 HEADINGS = ("auto", "tangent", "fixed")
 ORDER = 4                                   # x_d up to snap, psi up to its fourth derivative
 _PHI = (0.0, 0.0, 0.0, 0.0, 0.0, 7.0, -14.0, 10.0, -2.5)   # integral of the smoothstep s(x)
@@ -98,6 +104,11 @@ class Trajectory:
             return bool(np.hypot(d[0], d[1]) > 1e-9 * np.linalg.norm(d))
         return True
 
+    @property
+    def heads_along_tangent(self) -> bool:
+        """The heading follows the path's tangent (else it is the fixed yaw)."""
+        return not (self.heading == "fixed" or (self.heading == "auto" and not self.has_tangent))
+
     def path(self, phi: Taylor) -> tuple[Taylor, Taylor]:
         """Position and a tangent (any positive multiple of d path / d phi) on the clock phi."""
         c = np.asarray(self.center, dtype=float)
@@ -126,7 +137,7 @@ class Trajectory:
             offset = np.asarray(self.ramp_from, dtype=float) - self.path(lift(0.0, 0))[0].value
             pos = pos + fade(t, self.ramp_time).map(lambda c: c * offset)
         out = dict(zip(POS_NAMES, pos.derivs()))
-        if self.heading == "fixed" or (self.heading == "auto" and not self.has_tangent):
+        if not self.heads_along_tangent:
             psi = [self.yaw] + [0.0] * ORDER
         else:
             psi = atan2(tangent[1], tangent[0]).derivs()
@@ -169,6 +180,7 @@ def _interface() -> Interface:
         *variables(vec("ramp_from"), "parameter", [0.0, 0.0, 0.0], "m", "start point of the smooth start"),
         Variable("heading", "parameter", d.heading, "", f"one of {', '.join(HEADINGS)}", "String"),
         Variable("yaw", "parameter", d.yaw, "rad", "fixed heading, or offset to the tangent heading"),
+        native.kernel_variable(),
     ]
     return Interface(model_name="Reference", description="Desired load trajectory with analytic derivatives.",
                      variables=tuple(p + reference_outputs()), feedthrough=False, default_step=1e-3, default_stop=40.0)
@@ -178,6 +190,7 @@ class Reference(Block):
     """No inputs: publishes the trajectory at start_time, then at t + h after each step."""
 
     interface = _interface()
+    _OUT_NAMES = tuple(v.name for v in interface.of("output"))     # reference.c writes them in this order
 
     def trajectory(self) -> Trajectory:
         v = self.values
@@ -190,14 +203,23 @@ class Reference(Block):
         start = tuple(self.param_vector(vec("ramp_from"))) if v["ramp_from_point"] else None
         return Trajectory(v["trajectory"], tuple(c), tuple(d), radius, speed, ramp, v["heading"], yaw, start)
 
-    def setup(self, start_time: float) -> None:
+    def build(self) -> None:
+        """The trajectory, and for kernel = "native" its compiled kernel (else None)."""
         self.traj = self.trajectory()
+        native_kernel = native.check_kernel(self.values["kernel"]) == "native"
+        self._kernel = ReferenceKernel(self.traj, TRAJECTORIES) if native_kernel else None
+
+    def setup(self, start_time: float) -> None:
+        self.build()
         self.publish(start_time)
 
     def do_step(self, t: float, h: float) -> None:
         self.publish(t + h)
 
     def publish(self, t: float) -> None:
+        if self._kernel is not None:
+            self.values.update(zip(self._OUT_NAMES, self._kernel(t)))
+            return
         ref = self.traj.evaluate(t)
         for name in POS_NAMES + RATE_NAMES:
             self.values.update(zip(vec(f"ref.{name}"), ref[name].tolist()))
@@ -205,4 +227,4 @@ class Reference(Block):
 
     def restore_hidden_state(self, hidden) -> None:
         if self.initialized and not hasattr(self, "traj"):
-            self.traj = self.trajectory()
+            self.build()
