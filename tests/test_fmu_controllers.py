@@ -86,3 +86,30 @@ def test_fmu_alone_in_fmpy_reproduces_the_block(controller_fmus, open_fmu, name)
     ref, got = np.array(ref), np.array(got)
     assert np.all(np.isfinite(ref)) and np.max(np.ptp(ref, axis=0)) > 0      # it did something
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+
+
+def test_native_kernels_need_no_file_after_loading(controller_fmus):
+    """FMPy's simulate_fmu deletes its extraction folder after each run while Python keeps the FMU's
+    modules: a second run on the native kernel, after one on the numpy kernel (which needed no
+    library), must not look for the deleted files (components/control/kernels.py loads the libraries
+    at import). In a fresh process, so that no earlier test has loaded them."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(f"""
+        import os
+        from fmpy import simulate_fmu
+        for name in ("Reference", "AttitudeController"):
+            path = {str(controller_fmus["Reference"].parent)!r} + "/" + name + ".fmu"
+            for kernel in ("numpy", "native"):
+                simulate_fmu(path, stop_time=0.01, output_interval=0.002, start_values={{"kernel": kernel}})
+                print(name, kernel, flush=True)
+        os._exit(0)   # skip interpreter teardown: pythonfmu's known abort there (test_fmu_adapter.py)
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
+                       env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.split() == ["Reference", "numpy", "Reference", "native",
+                                "AttitudeController", "numpy", "AttitudeController", "native"]

@@ -1,7 +1,8 @@
 """The AttitudeController's compiled kernel (components/native/attitude.c): buffers and calls.
 
 One `AttitudeKernel` per controller holds the four float64 buffers the C functions work on, laid out
-as attitude.c's enums say (checked against its `attitude_layout` when the library loads):
+as attitude.c's enums say (checked against its `attitude_layout` when the library loads, at import:
+kernels.py says why):
   params   k_R, k_Omega, eps, tau_d, f_min, f_max, M_max, u_min, the rotation tolerance, PARALLEL_TOL,
            the normalized heading b1 (3), J_Q (9, row-major); written once;
   state    two memories, `before` then `mem` (the numpy law's memory dicts), each
@@ -22,6 +23,7 @@ import numpy as np
 
 from .. import native
 from ..manifold import MANIFOLD_TOL
+from .kernels import Preloaded
 
 N_PARAMS, N_MEMORY, N_INPUTS, N_OUT = 22, 20, 16, 13
 OK, NONFINITE, OFF_MANIFOLD = 0, 1, 2      # attitude_step's return codes
@@ -32,13 +34,8 @@ MEMORY_FIELDS = (("t", 1), ("samples", 1), ("R_d", 9), ("Omega_d", 3), ("dOmega_
 AT = dict(zip((name for name, _ in MEMORY_FIELDS), accumulate((n for _, n in MEMORY_FIELDS[:-1]), initial=0)))
 
 
-def _functions() -> tuple:
-    sizes = np.zeros(4)
-    native.function("attitude", "attitude_layout", 1)(native.pointer(sizes))
-    if sizes.tolist() != [N_PARAMS, 2 * N_MEMORY, N_INPUTS, N_OUT]:
-        raise native.NativeUnavailable(f"components/native/attitude.c has buffer sizes {sizes.tolist()}, "
-                                       f"attitude_native.py expects {[N_PARAMS, 2 * N_MEMORY, N_INPUTS, N_OUT]}")
-    return tuple(native.function("attitude", s, 4) for s in ("attitude_step", "attitude_law", "attitude_at_desired"))
+LIBRARY = Preloaded("attitude", [N_PARAMS, 2 * N_MEMORY, N_INPUTS, N_OUT],
+                    {"attitude_step": 4, "attitude_law": 4, "attitude_at_desired": 4})
 
 
 class AttitudeKernel:
@@ -54,7 +51,8 @@ class AttitudeKernel:
         self.out = np.zeros(N_OUT)
         self.inputs = (ctypes.c_double * N_INPUTS).from_address(native.pointer(self._inputs))
         self._args = tuple(native.pointer(x) for x in (self.params, self.state, self._inputs, self.out))
-        self._step, self._law, self._at_desired = _functions()
+        f = LIBRARY.get()
+        self._step, self._law, self._at_desired = f["attitude_step"], f["attitude_law"], f["attitude_at_desired"]
 
     def step(self) -> int:
         """The sample rule, the differentiator and the law on `inputs`: OK, NONFINITE or OFF_MANIFOLD."""

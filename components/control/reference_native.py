@@ -10,18 +10,13 @@ import numpy as np
 
 from .. import native
 from ..errors import ParameterError
+from .kernels import Preloaded
 from .taylor import lift
 
 N_PARAMS, N_OUT = 16, 36
 
 
-def _evaluate():
-    sizes = np.zeros(2)
-    native.function("reference", "reference_layout", 1)(native.pointer(sizes))
-    if sizes.tolist() != [N_PARAMS, N_OUT]:
-        raise native.NativeUnavailable(f"components/native/reference.c has buffer sizes {sizes.tolist()}, "
-                                       f"reference_native.py expects {[N_PARAMS, N_OUT]}")
-    return native.function("reference", "reference_evaluate", 3)
+LIBRARY = Preloaded("reference", [N_PARAMS, N_OUT], {"reference_evaluate": 3})   # at import: kernels.py says why
 
 
 class ReferenceKernel:
@@ -36,7 +31,7 @@ class ReferenceKernel:
         self._t = np.zeros(1)
         self.out = np.zeros(N_OUT)
         self._args = tuple(native.pointer(x) for x in (self.params, self._t, self.out))
-        self._evaluate = _evaluate()
+        self._evaluate = LIBRARY.get()["reference_evaluate"]
 
     def __call__(self, t: float) -> list[float]:
         self._t[0] = t
