@@ -17,21 +17,26 @@ H = 1e-3
 
 
 def test_formulations_agree_to_1e9_under_random_inputs():
+    """Both kernels of the Cartesian formulation against the coordinates one."""
     p = PlantParams.paper(k=1e3, c=5.0)
     s0 = excited_state(p, seed=2)
-    cart = CartesianIntegrator(p, order=4, max_step=1e-4)
+    carts = [CartesianIntegrator(p, order=4, max_step=1e-4, kernel=k) for k in ("numpy", "native")]
     coord = CoordinateIntegrator(p, reduced=False, max_step=1e-4)
-    cart.load(to_bodies(p, s0))
+    for cart in carts:
+        cart.load(to_bodies(p, s0))
     coord.load(s0)
     rng = np.random.default_rng(7)
     for _ in range(200):                  # 2 s, inputs changing every 10 ms
         u = random_inputs(p, rng)
-        cart.step(u, 1e-2)
+        for cart in carts:
+            cart.step(u, 1e-2)
         coord.step(u, 1e-2)
-    a, b = cart.bodies(), to_bodies(p, coord.state())
-    for name in ("x_L", "v_L", "R_L", "Omega_L", "x_Q", "v_Q", "R_Q", "Omega_Q"):
-        x, y = getattr(a, name), getattr(b, name)
-        assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, np.max(np.abs(y))), name
+    b = to_bodies(p, coord.state())
+    for cart in carts:
+        a = cart.bodies()
+        for name in ("x_L", "v_L", "R_L", "Omega_L", "x_Q", "v_Q", "R_Q", "Omega_Q"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, np.max(np.abs(y))), (cart.kernel, name)
 
 
 def test_prop1_and_reduced_accelerations_agree_when_cables_are_rigid_in_motion():
@@ -78,14 +83,14 @@ def drive(block, steps, params):
 EPS = (0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
 
 
-@pytest.fixture(scope="module")
-def eps_runs():
+@pytest.fixture(scope="module", params=["native", "numpy"])
+def eps_runs(request):
     steps = 1000
     reduced, _ = drive(ReducedPlant(), steps, {})
     runs = {}
     for eps in EPS:
         k, c = cable_from_eps(eps)
-        prm = {"cable.k": k, "cable.c": c}
+        prm = {"cable.k": k, "cable.c": c, "kernel": request.param}
         X, blk = drive(ElasticPlant(), steps, prm)
         Xf, _ = drive(ElasticPlant(), steps, {**prm, "integrator.max_step": H / 8})
         runs[eps] = dict(X=X, fine=Xf, block=blk)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from components.plant import mechanics as mech
 from components.plant.cartesian import CartesianIntegrator
@@ -9,9 +10,11 @@ from components.plant.params import PlantParams
 from components.plant.state import Inputs, cable_kinematics, to_bodies
 from plant_cases import excited_state
 
+KERNELS = ("numpy", "native")   # the reference and the compiled kernel (tests/test_plant_native.py)
 
-def tensions_and_energy(p, steps=1000, h=1e-3):
-    it = CartesianIntegrator(p, max_step=2.5e-4)
+
+def tensions_and_energy(p, steps=1000, h=1e-3, kernel="numpy"):
+    it = CartesianIntegrator(p, max_step=2.5e-4, kernel=kernel)
     it.load(to_bodies(p, excited_state(p, seed=11, stretch=0.02)))
     u = Inputs.zero(p.n)
     E0 = mech.kinetic_energy(p, it.bodies()) + mech.potential_energy(p, it.bodies())
@@ -27,24 +30,28 @@ def tensions_and_energy(p, steps=1000, h=1e-3):
     return T_min, E_err / abs(E0), slack_seen
 
 
-def test_tension_only_cables_go_slack_without_pushing_and_conserve_energy():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_tension_only_cables_go_slack_without_pushing_and_conserve_energy(kernel):
     # free fall with zero thrust and stretched, swinging cables: the cables go slack and snap taut
     bilateral = PlantParams.paper(k=1e3, c=0.0)
-    T_bi, _, slack_bi = tensions_and_energy(bilateral)
+    T_bi, _, slack_bi = tensions_and_energy(bilateral, kernel=kernel)
     assert slack_bi and T_bi < -1.0                  # a bilateral spring pushes when compressed
-    T_to, E_err, slack = tensions_and_energy(bilateral.with_(tension_only=True))
+    T_to, E_err, slack = tensions_and_energy(bilateral.with_(tension_only=True), kernel=kernel)
     assert slack and T_to == 0.0 and E_err < 1e-6    # energy: the force is continuous in l
 
 
-def test_tension_only_damper_never_pushes():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_tension_only_damper_never_pushes(kernel):
     p = PlantParams.paper(k=1e3, c=20.0, tension_only=True)
-    T_min, _, slack = tensions_and_energy(p)
+    T_min, _, slack = tensions_and_energy(p, kernel=kernel)
     assert slack and T_min >= 0.0
 
 
-def test_bilateral_cable_in_compression_warns_with_cable_and_time():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_bilateral_cable_in_compression_warns_with_cable_and_time(kernel):
     from components.plant.block import ElasticPlant
     b = ElasticPlant()
+    b.set("kernel", kernel)
     b.set("init.load.x[3]", 2.0)
     b.set("cable.k", 1e3)
     b.set("init.cable[3].l", 0.98)          # 2 cm short: it pushes from the start
@@ -61,11 +68,12 @@ def test_bilateral_cable_in_compression_warns_with_cable_and_time():
     assert all("in compression" in w and "at t = 0.001 s" in w for w in later)
 
 
-def test_rotation_drifting_off_so3_stops_the_run():
-    import pytest
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_rotation_drifting_off_so3_stops_the_run(kernel):
     from components.errors import NumericalError
     from components.plant.block import ElasticPlant
     b = ElasticPlant()
+    b.set("kernel", kernel)
     b.set("init.load.x[3]", 2.0)
     b.initialize(0.0)
     b.integrator.R[2] *= 1 + 2e-6            # quadrotor 2's attitude, scaled off SO(3)

@@ -1,10 +1,20 @@
-"""Plant and PlantReduced as steppable blocks (see components/block.py)."""
+"""Plant and PlantReduced as steppable blocks (see components/block.py).
+
+The parameter `kernel` picks who computes the elastic plant's Cartesian steps and outputs:
+"native" (components/native/plant.c, the default) or "numpy" (the reference, cartesian.py). The
+native path fills the C kernel's input buffer straight from the values, makes two calls (step,
+outputs) and keeps the Python checks: non-finite outputs, manifold drift, compression warnings,
+with the numpy path's messages. The 'coordinates' formulation (the test oracle, not an FMU) has
+numpy code only: it checks `kernel` and ignores it. PlantReduced has numpy code only: its
+`kernel` defaults to "numpy" and "native" is refused.
+"""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
+from .. import native
 from ..block import Block
 from ..errors import NumericalError, ParameterError
 from ..manifold import MANIFOLD_TOL
@@ -13,6 +23,7 @@ from .cartesian import CartesianIntegrator
 from .coordinates import CoordinateIntegrator
 from .interface import plant_interface
 from .mechanics import elastic_energy, kinetic_energy
+from .native_kernel import NonFiniteInput
 from .params import PlantParams, cable_from_eps
 from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
 
@@ -41,6 +52,11 @@ class _PlantBlock(Block):
             self._out_names += vec(f"quad[{k}].x") + vec(f"quad[{k}].v") + mat(f"quad[{k}].R") + vec(f"quad[{k}].Omega")
         self._out_names += ["energy.kinetic", "energy.potential"]
         self._in_d = vec("dist.F") + vec("dist.M")
+        self._in_all = self._in_f + [k for row in self._in_M for k in row] + self._in_d   # the kernel's u order
+        at = {name: i for i, name in enumerate(self._out_names)}
+        self._at_T = np.array([at[f"cable[{k}].tension"] for k in j])
+        self._at_q = np.array([[at[x] for x in vec(f"cable[{k}].q")] for k in j])
+        self._at_R = np.array([[at[x] for x in mat(f"{body}.R")] for body in ["load"] + [f"quad[{k}]" for k in j]])
 
     # -- parameters -------------------------------------------------------------------------
     def _m(self, name):
@@ -117,13 +133,43 @@ class _PlantBlock(Block):
                 raise NumericalError(f"{self.interface.model_name}: input {name} is not finite at t = {t}: {a.tolist()}")
         return u
 
+    def kernel(self):
+        """The integrator's compiled kernel, or None when numpy computes the steps."""
+        return getattr(self.integrator, "native", None)
+
+    def native_inputs(self, t: float, k) -> None:
+        """The inputs into kernel k's buffer. What the buffer does not take goes through inputs(t),
+        which raises the numpy path's error (or, for what only it can read, packs its result);
+        finiteness is checked by the kernel's step (and the caller of publish)."""
+        try:
+            k.u[:k.n_in] = [self.values[name] for name in self._in_all]
+        except (TypeError, ValueError):
+            k.pack(self.inputs(t))
+
     def do_step(self, t: float, h: float) -> None:
+        k = self.kernel()
+        if k is not None:
+            self.native_inputs(t, k)
+            try:
+                self.integrator.step(k.u, h)
+            except NonFiniteInput:
+                self.inputs(t)      # raises the numpy path's error, naming the input
+                raise
+            self.publish_native(t + h, k)
+            return
         u = self.inputs(t)
         with np.errstate(over="ignore", invalid="ignore"):  # publish reports a non-finite state, by name
             self.integrator.step(u, h)
             self.publish(t + h, u)
 
     def publish(self, t: float, u: Inputs | None = None) -> None:
+        k = self.kernel()
+        if k is not None:
+            self.native_inputs(t, k)
+            if not np.isfinite(k.u).all():
+                self.inputs(t)      # raises the numpy path's error, naming the input
+            self.publish_native(t, k)
+            return
         p = self.p
         u = u if u is not None else self.inputs(t)
         b, (q, omega, l, dl) = self.bodies_and_cables()
@@ -134,17 +180,30 @@ class _PlantBlock(Block):
         cab = np.column_stack([q, omega, l, dl, T]).ravel()
         quads = np.column_stack([b.x_Q, b.v_Q, b.R_Q.reshape(self.n, 9), b.Omega_Q]).ravel()
         out = np.concatenate(parts + [cab, quads, [kin, pot]])
-        if not np.all(np.isfinite(out)):
-            bad = [nm for nm, x in zip(self._out_names, out) if not np.isfinite(x)]
-            raise NumericalError(f"{self.interface.model_name}: state became non-finite at t = {t:.6g} s "
-                                 f"({', '.join(bad[:4])}{'...' if len(bad) > 4 else ''})")
-        self.check_manifold(t, b, q)  # after the finiteness check: NaN is the clearer diagnosis
+        self.check_finite(t, out)
+        self.check_manifold(t, np.concatenate([b.R_L[None], b.R_Q]), q)  # after the finiteness check: NaN is the clearer diagnosis
         self.note_compression(t, T)
         self.values.update(zip(self._out_names, out.tolist()))
 
-    def check_manifold(self, t, b, q) -> None:
-        """Stop when a rotation or a cable direction has drifted off SO(3) / S^2."""
-        R = np.concatenate([b.R_L[None], b.R_Q])
+    def publish_native(self, t: float, k) -> None:
+        """publish, with the outputs and the manifold errors computed by the kernel."""
+        out = k.outputs
+        if not k.publish():
+            self.check_finite(t, out)
+        if not k.on_manifold(MANIFOLD_TOL):    # the numpy check names the worst; it has the last word
+            self.check_manifold(t, out[self._at_R].reshape(-1, 3, 3), out[self._at_q])
+        self.note_compression(t, out[self._at_T])
+        self.values.update(zip(self._out_names, out.tolist()))
+
+    def check_finite(self, t, out) -> None:
+        if not np.isfinite(out).all():
+            bad = [nm for nm, x in zip(self._out_names, out) if not np.isfinite(x)]
+            raise NumericalError(f"{self.interface.model_name}: state became non-finite at t = {t:.6g} s "
+                                 f"({', '.join(bad[:4])}{'...' if len(bad) > 4 else ''})")
+
+    def check_manifold(self, t, R, q) -> None:
+        """Stop when a rotation (R: the load's, then the quadrotors') or a cable direction has
+        drifted off SO(3) / S^2."""
         rot = np.max(np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)), axis=(1, 2))
         unit = np.abs(np.sqrt(np.einsum("ij,ij->i", q, q)) - 1.0)
         if np.max(rot) <= MANIFOLD_TOL and np.max(unit) <= MANIFOLD_TOL:
@@ -160,7 +219,8 @@ class _PlantBlock(Block):
     def note_compression(self, t, T) -> None:
         """A bilateral cable pushing is unphysical: warn once each time a cable enters compression."""
         pushing = T < 0
-        for j in np.flatnonzero(pushing & ~self._compressed):
+        new = pushing & ~self._compressed
+        for j in np.flatnonzero(new) if new.any() else ():
             self.warn(f"{self.interface.model_name}: cable {j + 1} in compression (tension {T[j]:.4g} N) "
                       f"at t = {t:.6g} s; a real cable would go slack (cable.tension_only = true)")
         self._compressed = pushing
@@ -177,7 +237,9 @@ class _PlantBlock(Block):
 
 
 class ElasticPlant(_PlantBlock):
-    """Elastic cables. `formulation` 'cartesian' (production) or 'coordinates' (the paper's, as oracle)."""
+    """Elastic cables. `formulation` 'cartesian' (production) or 'coordinates' (the paper's, as oracle).
+
+    The parameter `kernel` applies to 'cartesian'; 'coordinates' checks it and runs numpy whatever it says."""
 
     def __init__(self, n: int = 4, formulation: str = "cartesian"):
         if formulation not in ("cartesian", "coordinates"):
@@ -186,12 +248,15 @@ class ElasticPlant(_PlantBlock):
         super().__init__(n)
 
     def make_integrator(self, p):
-        if self.formulation == "coordinates":
+        kernel = native.check_kernel(self.values["kernel"])
+        if self.formulation == "coordinates":    # numpy only (the oracle): kernel is ignored
             return CoordinateIntegrator(p, reduced=False, max_step=self._max_step())
         order = int(self.values["integrator.order"])
         if order not in (0, 2, 4):
             raise ParameterError("integrator.order", f"must be 0 (automatic), 2 or 4, got {order}")
-        it = CartesianIntegrator(p, order=order, max_step=self._max_step())
+        it = CartesianIntegrator(p, order=order, max_step=self._max_step(), kernel=kernel)
+        if it.native is not None and it.native.outputs.size != len(self._out_names):
+            raise RuntimeError("components/native/plant.c publishes another number of outputs than the block has")
         if not it.h_stable >= MIN_SUBSTEP:
             raise ParameterError("cable.k", f"{p.k:g} N/m (with cable.c = {p.c:g} N s/m, m_Q = {p.m_Q:g} kg, "
                                  f"m_L = {p.m_L:g} kg, J_L and attach[j].r) needs internal steps of "
@@ -219,6 +284,8 @@ class ReducedPlant(_PlantBlock):
     reduced = True
 
     def make_integrator(self, p):
+        if native.check_kernel(self.values["kernel"]) == "native":
+            raise ParameterError("kernel", "PlantReduced has no native kernel yet; use \"numpy\" (its default)")
         return CoordinateIntegrator(p, reduced=True, max_step=self._max_step())
 
     def load_state(self, s: CoordState) -> None:

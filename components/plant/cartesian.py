@@ -15,6 +15,11 @@ damper at the old velocities, the last one at the new velocities (a linear n x n
 cables' Delassus matrix). Each kick is the other's adjoint, so the step is symmetric (order 2,
 Stoermer-Verlet for c = 0, and the damper alone is integrated by the A-stable trapezoidal rule);
 the Yoshida triple jump of it has order 4.
+
+Two kernels compute the step: "numpy" (this module's methods, the reference) and "native"
+(components/native/plant.c through native_kernel.py: the same formulas as compiled C, equal to
+rounding; tests/test_plant_native.py). Both work on one float64 state buffer, `state`, of which
+x_L, v_L, x_Q, v_Q, R and Pi are views, so bodies(), hidden() and restore() serve both.
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ import numpy as np
 
 from ..manifold import E3, cross
 from .mechanics import tension
+from .native_kernel import PlantKernel
 from .params import PlantParams
 from .state import BodyState, Inputs
 
@@ -39,6 +45,18 @@ OMEGA_H = {2: 1.0, 4: 0.5}
 DAMPER_H = 0.5
 # symmetric Strang splitting of the free rigid body over its principal axes
 _AXES = ((0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5))
+KERNELS = ("numpy", "native")
+
+
+def state_views(state: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """x_L, v_L, x_Q (n, 3), v_Q (n, 3), R (n+1, 3, 3), Pi (n+1, 3) as views of one flat buffer."""
+    shapes = {"x_L": (3,), "v_L": (3,), "x_Q": (n, 3), "v_Q": (n, 3), "R": (n + 1, 3, 3), "Pi": (n + 1, 3)}
+    views, at = {}, 0
+    for name, shape in shapes.items():
+        size = int(np.prod(shape))
+        views[name] = state[at:at + size].reshape(shape)
+        at += size
+    return views
 
 
 def _principal(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -49,11 +67,16 @@ def _principal(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class CartesianIntegrator:
-    """Owns the state in principal-axis frames; converts to/from BodyState at the boundary."""
+    """Owns the state in principal-axis frames; converts to/from BodyState at the boundary.
 
-    def __init__(self, p: PlantParams, order: int = 0, max_step: float = 1e-3):
+    x_L, v_L, x_Q, v_Q, R, Pi are views of `state` (which the native kernel reads and writes):
+    write into them, never rebind them. Copies and pickles rebuild the views (and the kernel)."""
+
+    def __init__(self, p: PlantParams, order: int = 0, max_step: float = 1e-3, kernel: str = "numpy"):
         if order not in (0, 2, 4):
             raise ValueError("integrator.order must be 0 (automatic), 2 or 4")
+        if kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
         self.p, self.max_step = p, max_step
         n = p.n
         I_L, self.V_L = _principal(p.J_L)
@@ -70,18 +93,28 @@ class CartesianIntegrator:
         self.order = order
         self.h_stable = h4 if order == 4 else OMEGA_H[2] / omega_max
         self._geom = None  # cached cable geometry of the present positions (see _geometry)
+        self.state = np.zeros(18 * (n + 1))
+        self._views = state_views(self.state, n)
+        self.x_L, self.v_L, self.x_Q, self.v_Q, self.R, self.Pi = self._views.values()
+        self.kernel = kernel
+        self.native = None
+        if kernel == "native":
+            self.native = PlantKernel(self, YOSHIDA)
+
+    def __reduce__(self):
+        # a plain deep copy would turn the views into arrays of their own, apart from the copied
+        # state, and keep the kernel's addresses of the original's buffers
+        return _rebuilt, (self.p, self.order, self.max_step, self.kernel, self.state)
 
     # -- state conversion --------------------------------------------------------------
     def load(self, b: BodyState) -> None:
-        n = self.p.n
         self._geom = None
-        self.x_L, self.v_L = b.x_L.copy(), b.v_L.copy()
-        self.x_Q, self.v_Q = b.x_Q.copy(), b.v_Q.copy()
-        self.R = np.empty((n + 1, 3, 3))
+        self.x_L[:], self.v_L[:] = b.x_L, b.v_L
+        self.x_Q[:], self.v_Q[:] = b.x_Q, b.v_Q
         self.R[0] = b.R_L @ self.V_L
         self.R[1:] = b.R_Q @ self.V_Q
         Om = np.vstack([b.Omega_L @ self.V_L, b.Omega_Q @ self.V_Q])
-        self.Pi = self.I * Om
+        self.Pi[:] = self.I * Om
 
     def bodies(self) -> BodyState:
         Om = self.Pi / self.I
@@ -89,11 +122,12 @@ class CartesianIntegrator:
                          self.x_Q.copy(), self.v_Q.copy(), self.R[1:] @ self.V_Q.T, Om[1:] @ self.V_Q.T)
 
     def hidden(self) -> dict:
-        return {k: getattr(self, k).tolist() for k in ("x_L", "v_L", "x_Q", "v_Q", "R", "Pi")}
+        return {k: v.tolist() for k, v in self._views.items()}
 
     def restore(self, h: dict) -> None:
+        """Write a hidden() dict back into the state buffer (in place: the views stay valid)."""
         for k, v in h.items():
-            setattr(self, k, np.array(v, dtype=float))
+            self._views[k][...] = np.array(v, dtype=float)
         self._geom = None
 
     # -- forces ---------------------------------------------------------------------------
@@ -199,7 +233,13 @@ class CartesianIntegrator:
         return max(1, math.ceil(h / min(self.max_step, self.h_stable) - 1e-9))
 
     def step(self, u: Inputs, h: float) -> None:
-        """Advance by h with inputs held constant (zero-order hold)."""
+        """Advance by h with inputs held constant (zero-order hold).
+
+        Native kernel: u may also be the kernel's input buffer `native.u`, already filled."""
+        if self.native is not None:
+            self.native.step(u, self.substeps(h), h)
+            self._geom = None
+            return
         m = self.substeps(h)
         hs = h / m
         weights = YOSHIDA if self.order == 4 else (1.0,)
@@ -216,3 +256,10 @@ class CartesianIntegrator:
         Om = self.Pi[0] / self.I[0]
         tau = u.M_d @ self.V_L - T @ b - cross(Om, self.Pi[0])
         return a, self.V_L @ (tau / self.I[0]), T
+
+
+def _rebuilt(p, order, max_step, kernel, state) -> CartesianIntegrator:
+    """A CartesianIntegrator with the given state (pickles and copies; the geometry is recomputed)."""
+    it = CartesianIntegrator(p, order, max_step, kernel)
+    it.state[:] = state
+    return it

@@ -1,8 +1,15 @@
-"""Signals of the Plant and PlantReduced components (j = 1..n, i, k = 1..3)."""
+"""Signals of the Plant and PlantReduced components (j = 1..n, i, k = 1..3).
+
+`kernel` (components/native): Plant computes its steps with the compiled kernel by default;
+PlantReduced has numpy code only, so its kernel defaults to "numpy" and refuses "native".
+"""
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
+from .. import native
 from ..interface import Interface, Variable, mat, variables, vec
 from .params import PlantParams, default_attachments
 
@@ -66,8 +73,11 @@ def _parameters(n: int, reduced: bool) -> list[Variable]:
             Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"),
             Variable("integrator.order", "parameter", 0, "", "0: automatic, 2: Stoermer-Verlet splitting, 4: its Yoshida composition", "Integer"),
         ]
+        p.append(native.kernel_variable())
     else:
         p.append(Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"))
+        k = native.kernel_variable("numpy")
+        p.append(replace(k, description=k.description + "; PlantReduced has no native kernel yet: 'numpy' only"))
     r = default_attachments(n)
     for j in range(1, n + 1):
         p += variables(vec(f"attach[{j}].r"), "parameter", r[j - 1].tolist(), "m",
