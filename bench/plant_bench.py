@@ -2,7 +2,8 @@
 
     .venv/bin/python -m bench.plant_bench [--repeats 3] [--sim-time 2]
 
-Writes bench/results/plant.json and the "Plant alone" section of docs/benchmarks.md.
+Writes bench/results/plant.json and the "Plant alone" section of docs/benchmarks.md. The Cartesian
+formulation runs with both kernels (parameter `kernel`: the compiled one and the numpy reference).
 Every figure is a median over repeats measured in this one run, so ratios compare like with like.
 """
 from __future__ import annotations
@@ -81,36 +82,58 @@ def main(argv=None):
         k, c = cable_from_eps(eps)
         prm = {"cable.k": k, "cable.c": c}
         rows.append(case(f"elastic, cartesian, eps={eps}", ElasticPlant, prm, args.sim_time, args.repeats))
+        rows.append(case(f"elastic, cartesian (numpy kernel), eps={eps}", ElasticPlant, {**prm, "kernel": "numpy"},
+                         args.sim_time, args.repeats))
         rows.append(case(f"elastic, coordinates (RK4), eps={eps}", lambda: ElasticPlant(formulation="coordinates"),
                          {**prm, "integrator.max_step": min(H, 0.25 / (c * PlantParams.paper().inverse_mass_bound()))},
                          args.sim_time, args.repeats))
     rows.append(case("reduced (RK4)", ReducedPlant, {}, args.sim_time, args.repeats))
     cart = {r["case"]: r for r in rows if "cartesian" in r["case"]}
     ratio = cart["elastic, cartesian, eps=0.001"]["us_per_ms"] / cart["elastic, cartesian, eps=0.1"]["us_per_ms"]
+    speedup = {eps: cart[f"elastic, cartesian (numpy kernel), eps={eps}"]["us_per_ms"]
+               / cart[f"elastic, cartesian, eps={eps}"]["us_per_ms"] for eps in (0.1, 0.01, 0.001)}
     result = {"machine": platform.processor() or platform.machine(), "python": platform.python_version(),
               "sim_time_s": args.sim_time, "repeats": args.repeats, "rows": rows,
-              "stiffness_cost_ratio_eps0.001_over_eps0.1": ratio}
+              "stiffness_cost_ratio_eps0.001_over_eps0.1": ratio,
+              "native_speedup_over_numpy": {str(e): x for e, x in speedup.items()}}
     out = ROOT / "bench" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "plant.json").write_text(json.dumps(result, indent=2) + "\n")
+    lines = report(result)
+    write_section(lines)
+    for line in lines[5:]:
+        print(line)
+
+
+def report(result: dict) -> list[str]:
+    """The "Plant alone" section of docs/benchmarks.md from a bench/results/plant.json."""
     lines = ["## Plant alone", "",
-             f"`python -m bench.plant_bench --repeats {args.repeats} --sim-time {args.sim_time}`: the plant block "
-             "stepped at 1 ms with smooth inputs, median wall time of the repeats; the error is the largest load "
+             f"`python -m bench.plant_bench --repeats {result['repeats']} --sim-time {result['sim_time_s']}`: the plant "
+             "block stepped at 1 ms with smooth inputs, median wall time of the repeats; the error is the largest load "
              "position difference against the same run with 16x finer internal steps. Target: at most 100 us per "
-             "1 ms, and eps = 0.001 no more than 2x the cost of eps = 0.1.", "",
+             "1 ms, and eps = 0.001 no more than 2x the cost of eps = 0.1. 'cartesian' is the default, compiled "
+             "kernel (components/native/plant.c); '(numpy kernel)' the reference it replaces.", "",
              "| case | us per 1 ms | sub-steps per 1 ms | order | error vs fine (m) |", "| --- | --- | --- | --- | --- |"]
-    for r in rows:
+    for r in result["rows"]:
         lines.append(f"| {r['case']} | {r['us_per_ms']:.0f} | {r['substeps_per_ms']} | {r['order']} | {r['error_vs_fine_m']:.1e} |")
-    lines += ["", f"Stiffness cost ratio (cartesian, eps = 0.001 over eps = 0.1): {ratio:.2f}.", ""]
+    speedup = result["native_speedup_over_numpy"]
+    lines += ["", f"Stiffness cost ratio (cartesian, eps = 0.001 over eps = 0.1): "
+              f"{result['stiffness_cost_ratio_eps0.001_over_eps0.1']:.2f}. Compiled kernel over numpy, per 1 ms: "
+              + ", ".join(f"{x:.1f}x at eps = {e}" for e, x in speedup.items()) + ".", ""]
+    return lines
+
+
+def write_section(lines: list[str]) -> None:
+    """Replace the "Plant alone" section of docs/benchmarks.md where it stands (or append it)."""
     doc = ROOT / "docs" / "benchmarks.md"
-    text = doc.read_text() if doc.exists() else "# Benchmarks\n\n"
+    text = doc.read_text() if doc.exists() else "# Benchmarks\n"
     start = text.find("## Plant alone")
     if start >= 0:
         end = text.find("\n## ", start + 1)
-        text = text[:start] + text[end + 1:] if end >= 0 else text[:start]
-    doc.write_text(text.rstrip() + "\n\n" + "\n".join(lines))
-    for line in lines[5:]:
-        print(line)
+        text = text[:start] + "\n".join(lines) + ("\n" + text[end + 1:] if end >= 0 else "")
+    else:
+        text = text.rstrip() + "\n\n" + "\n".join(lines)
+    doc.write_text(text)
 
 
 if __name__ == "__main__":
