@@ -115,3 +115,24 @@ def test_variable_docs_are_generated_from_the_interfaces():
 
     doc = Path(__file__).resolve().parents[1] / "docs" / "variables.md"
     assert doc.read_text() == document(FMUS), "docs/variables.md is stale: run python -m fmus.docs --out docs/variables.md"
+
+
+def test_plant_initialised_after_the_bundles_folder_is_gone(plant_fmus, tmp_path):
+    """FMUs built from one source share one bundle in a process, imported from the folder the host
+    extracted the first of them to; fmpy deletes that folder after its run. A Plant initialised
+    later (here after a PlantReduced run, which never needs the compiled kernel) must still find
+    its kernel: it is loaded when the bundle is imported. In a fresh process, so that the bundle is
+    imported by PlantReduced first."""
+    import os
+    import subprocess
+    import sys
+
+    script = ("import sys\nfrom fmpy import simulate_fmu\n"
+              "simulate_fmu(sys.argv[1], stop_time=0.01, step_size=1e-3)\n"
+              "r = simulate_fmu(sys.argv[2], stop_time=0.01, step_size=1e-3)\n"
+              "print(r['load.x[3]'][-1])\n")
+    r = subprocess.run([sys.executable, "-c", script, str(plant_fmus["PlantReduced"]), str(plant_fmus["Plant"])],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "QUADLOAD_NATIVE_CACHE": str(tmp_path / "cache")})  # no cache to fall back on
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert float(r.stdout.split()[-1]) < 0     # it fell (no thrust): the plant did step

@@ -26,6 +26,23 @@ from .. import native
 PLANT_BAD_PARAMS, PLANT_SINGULAR, PLANT_BAD_INPUT, PLANT_NOT_FINITE = 1, 2, 3, 4
 
 
+def _preload() -> None:
+    """Load the library at import. native.library reads plant.c beside it to find the library, and
+    in an FMU that folder is the host's extraction of whichever FMU imported the (shared) bundle
+    first, which hosts such as fmpy delete after its run while the interpreter and this module
+    live on: a Plant initialised later in the process (after a PlantReduced, which never loads the
+    kernel) would find neither. The bundle imports every module while its folder exists, so the
+    library is loaded (and cached by native.library) now. Without a compiler the error waits for
+    an instance that asks for kernel = "native"."""
+    try:
+        native.library("plant")
+    except (native.NativeUnavailable, OSError):
+        pass
+
+
+_preload()
+
+
 class NonFiniteInput(ValueError):
     """plant_step refused a NaN or infinite input, and left the state as it was."""
 
