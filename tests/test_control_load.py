@@ -224,7 +224,7 @@ def test_every_input_is_an_output_of_the_plants_or_the_reference_by_name():
         missing = [v.name for v in ctrl.interface.of("input") if v.name not in outs]
         assert not missing
         for v in ctrl.interface.of("parameter"):
-            if v.name in plant.interface:
+            if v.name in plant.interface and v.name != "kernel":  # kernel: each block's own implementation
                 assert plant.interface[v.name].start == v.start, v.name
 
 
