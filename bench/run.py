@@ -274,9 +274,14 @@ def sweep(args, tmp) -> dict:
     from orchestrator.sweep import load_sweep
     from orchestrator.sweep_run import run_sweep
     cases = 4
+    # k_x = 19..22: around k_x = 23 the abrupt 3.4 m start drives cables into compression and the loop
+    # amplifies round-off by ~1e5 per 0.1 s, so whether a case diverges depends on the last bit.
     path = tmp / "bench_sweep.toml"
-    path.write_text(SWEEP.format(cases=cases, base=SCENARIOS / "paper_nominal.toml", stop=args.sim_time,
-                                 values=", ".join(f"{20.0 + i}" for i in range(cases))))
+    # the scenario's own 40 s (what a study runs; --quick: --sim-time): with the 1 s cases a 4 s run
+    # now takes, each worker's start-up (interpreter, imports, compiled kernels) is most of the measure
+    stop = args.sim_time if args.quick else 40.0
+    path.write_text(SWEEP.format(cases=cases, base=SCENARIOS / "paper_nominal.toml", stop=stop,
+                                 values=", ".join(f"{19.0 + i}" for i in range(cases))))
     sw = load_sweep(path)
     count = [0]
 
@@ -292,7 +297,7 @@ def sweep(args, tmp) -> dict:
 
     res = interleaved({1: lambda: timed(1), 2: lambda: timed(2)}, max(1, args.repeats // 2))
     per_minute = {str(w): 60.0 * cases / r["median"] for w, r in res.items()}
-    return {"measured": True, "cases": cases, "sim_time_s": args.sim_time, "backend": "direct",
+    return {"measured": True, "cases": cases, "sim_time_s": stop, "backend": "direct",
             "repeats": max(1, args.repeats // 2), "wall_s": {str(w): r["median"] for w, r in res.items()},
             "per_minute": per_minute, "efficiency": per_minute["2"] / (2 * per_minute["1"]),
             "target_efficiency": TARGETS["efficiency"]}
@@ -351,6 +356,8 @@ def markdown(args, res: dict) -> list[str]:
              f"{args.sim_time} s of simulated time per run instead of the scenarios' 40 s, `--set stop_time=...`; "
              "wall time of the whole run: instantiation, initialisation, stepping and the CSV). "
              f"Machine: {res['machine']}.", ""]
+    for name, error in res.get("failed", {}).items():
+        lines += [f"**Section {name} failed in this run:** {error}", ""]
     if res.get("earlier"):
         lines += [f"Sections from an earlier run (`--only` ran the others): {', '.join(res['earlier'])}.", ""]
     if "full" in res:
@@ -468,31 +475,38 @@ def main(argv=None):
     res = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
                       f"numpy {np.__version__}"}
     RESULTS.mkdir(parents=True, exist_ok=True)
+    steps = [("full", full), ("realtime", None), ("kernels", kernels), ("floor", floor), ("master", master),
+             ("stiffness", stiffness), ("size", size), ("sweep", sweep), ("profile", profile)]
     with tempfile.TemporaryDirectory(prefix="quadload_bench_") as tmp:
         tmp = Path(tmp)
-        if "full" in only:
-            res["full"] = full(args, tmp)
-            print("bench: full done", flush=True)
-        if only & {"realtime", "fmi"}:
-            res["realtime"], res["fmi"] = realtime_and_fmi(args, tmp)
-        for name, fn in (("kernels", kernels), ("floor", floor), ("master", master), ("stiffness", stiffness), ("size", size), ("sweep", sweep),
-                         ("profile", profile)):
-            if name in only:
-                res[name] = fn(args, tmp)
-                print(f"bench: {name} done", flush=True)
-    for name in SECTIONS:
-        if name in res:
-            (RESULTS / f"{name}.json").write_text(json.dumps({"machine": res["machine"], **res[name]}, indent=2,
-                                                             default=str) + "\n")
+        for name, fn in steps:
+            wanted = only & ({"realtime", "fmi"} if name == "realtime" else {name})
+            if not wanted:
+                continue
+            try:   # one failed section is reported and the others still run; each is saved when done
+                if fn is None:
+                    done = dict(zip(("realtime", "fmi"), realtime_and_fmi(args, tmp)))
+                else:
+                    done = {name: fn(args, tmp)}
+            except Exception as exc:  # noqa: BLE001 - the message goes to the report and the exit status
+                res.setdefault("failed", {})[name] = f"{type(exc).__name__}: {exc}"
+                print(f"bench: {name} FAILED: {exc}", flush=True)
+                continue
+            for key, value in done.items():
+                res[key] = value
+                (RESULTS / f"{key}.json").write_text(json.dumps({"machine": res["machine"], **value}, indent=2,
+                                                                default=str) + "\n")
+            print(f"bench: {name} done", flush=True)
     for name in SECTIONS:   # the doc shows every section: those not run now from their last results
-        if name not in res and (RESULTS / f"{name}.json").exists():
+        if name not in res and name not in res.get("failed", {}) and (RESULTS / f"{name}.json").exists():
             res[name] = json.loads((RESULTS / f"{name}.json").read_text())
             res.setdefault("earlier", []).append(name)
     lines = markdown(args, res)
     if not args.no_doc:
         write_doc(lines)
     print("\n".join(lines))
+    return 1 if res.get("failed") else 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
