@@ -85,8 +85,9 @@ class Block:
                 self._stale = True
         return write
 
-    def reader(self, names: list[str]) -> Callable[[], list]:
-        """A function returning the values of `names` as a list, as `get` would one by one."""
+    def reader(self, names: list[str], cast: Callable | None = None) -> Callable[[], list]:
+        """A function returning the values of `names` as a list, as `get` would one by one;
+        `cast` (e.g. float) is applied to each in the same pass."""
         for name in names:
             if name not in self._causality:
                 raise ParameterError(name, f"no such variable in {self.interface.model_name}")
@@ -100,7 +101,9 @@ class Block:
                 self._stale = False
                 self.evaluate()
             got = pick(self.values)
-            return [got] if one else list(got)
+            if one:
+                return [got if cast is None else cast(got)]
+            return list(got) if cast is None else list(map(cast, got))
         return read
 
     def param_vector(self, names) -> list[float]:

@@ -166,14 +166,26 @@ class Master:
         return runs
 
     def _columns(self, st: SystemStructure) -> None:
-        self.columns, self.types, self._cells = [], [], []
+        self.columns, self.types, cells_at = [], [], []
         for inst, var in st.record:
             run = self.runs[inst]
             kind = st.instance(inst).model[var].causality
             self.types.append(st.instance(inst).model[var].type)
             slot = (run.out_names if kind == "output" else run.in_names).index(var)
             self.columns.append(f"{inst}.{var}")
-            self._cells.append((run, kind == "output", slot))
+            cells_at.append((run, kind == "output", slot))
+        # a row is one pick per (instance, outputs or inputs), then one reordering into column order
+        groups: dict[tuple, list] = {}
+        for col, (run, out, slot) in enumerate(cells_at):
+            groups.setdefault((run.name, out), []).append((col, slot))
+        order, self._row_groups = [], []
+        for (name, out), cells in groups.items():
+            self._row_groups.append((self.runs[name], out, _picker([slot for _, slot in cells])))
+            order += [col for col, _ in cells]
+        where = [0] * len(order)
+        for k, col in enumerate(order):
+            where[col] = k
+        self._row_order = _picker(where)
 
     # -- execution ------------------------------------------------------------------------------
     def seconds(self, m: int) -> float:
@@ -226,15 +238,16 @@ class Master:
             obs.start(self.columns, self.types, t0, self.seconds(self.total))
         self._record(0)
 
-    def _advance(self, run: _Run, m: int, values: list) -> None:
+    def _advance(self, run: _Run, m: int, t: float, values: list) -> None:
+        """Step `run` from base step m (t seconds) on `values`."""
         run.inputs = values
         try:  # one handler for the step's calls (the hot loop): errors are stamped with the step's start
             run.write(values)
             began = clock.perf_counter()
-            run.slave.step(self.seconds(m), run.h)
+            run.slave.step(t, run.h)
             run.wall += clock.perf_counter() - began
         except SimulationError as e:
-            raise e.at(self.seconds(m)) from None
+            raise e.at(t) from None
         run.steps += 1
         self.collect_warnings(run)
         self._call(m + run.n, run.publish, m + run.n)  # outputs at the step's end
@@ -242,14 +255,15 @@ class Master:
     def step(self) -> None:
         """One base step: every instance due at m steps, then a record if one is due."""
         m = self.m
+        t = self.seconds(m)
         due = [r for r in self.order if m % r.n == 0]
         if self.gauss_seidel:
             for run in due:
-                self._advance(run, m, self._inputs(run, m))
+                self._advance(run, m, t, self._inputs(run, m))
         else:
             staged = [(run, self._inputs(run, m)) for run in due]
             for run, values in staged:
-                self._advance(run, m, values)
+                self._advance(run, m, t, values)
         self.m = m + 1
         if self.m % self.record_every == 0 or self.m == self.total:
             self._record(self.m)
@@ -279,8 +293,10 @@ class Master:
                     self.on_warning(message)
 
     def _record(self, m: int) -> None:
-        row = [run.inputs[slot] if not out else
-               (run.outputs if run.outputs_at <= m else run.before)[slot] for run, out, slot in self._cells]
+        picked = []
+        for run, out, pick in self._row_groups:
+            picked += pick(run.inputs if not out else run.outputs if run.outputs_at <= m else run.before)
+        row = list(self._row_order(picked))
         t = self.seconds(m)
         for obs in self.observers:
             obs.sample(t, row)

@@ -8,6 +8,7 @@ An observer may raise SimulationError in sample() to stop the run (FiniteGuard d
 from __future__ import annotations
 
 import math
+import operator
 
 from .errors import SimulationError
 
@@ -28,8 +29,13 @@ class FiniteGuard(Observer):
 
     def start(self, columns, types, start_time, stop_time):
         self.reals = [(k, c) for k, (c, t) in enumerate(zip(columns, types)) if t == "Real"]
+        ks = [k for k, _ in self.reals]
+        self._pick = (lambda row: [row[k] for k in ks]) if len(ks) < 2 else operator.itemgetter(*ks)
 
     def sample(self, time, row):
+        # their sum is finite unless one of them is not (or it overflows: then the look below finds none)
+        if math.isfinite(sum(self._pick(row))):
+            return
         for k, column in self.reals:
             if not math.isfinite(row[k]):
                 instance, _, variable = column.partition(".")

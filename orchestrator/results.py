@@ -34,13 +34,16 @@ class CsvRecorder(Observer):
 
     def start(self, columns, types, start_time, stop_time):
         self._format = [FORMAT[t] for t in types]
+        # all Real (the usual case): one map() pass instead of a Python loop per value
+        self._one_format = self._format[0] if len(set(self._format)) == 1 else None
         self._file = open(self.path, "w", encoding="utf-8", newline="\n")
         self._file.write(",".join(["time"] + [csv_column(c) for c in columns]) + "\n")
         self._file.flush()
         self._flushed = clock.monotonic()
 
     def sample(self, time, row):
-        self._file.write(",".join([repr(time)] + [f(x) for f, x in zip(self._format, row)]) + "\n")
+        cells = map(self._one_format, row) if self._one_format else map(_apply, self._format, row)
+        self._file.write(repr(time) + "," + ",".join(cells) + "\n" if row else repr(time) + "\n")
         self.rows += 1
         if clock.monotonic() - self._flushed > self.flush_seconds:
             self._file.flush()
@@ -50,6 +53,10 @@ class CsvRecorder(Observer):
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+def _apply(f, x):
+    return f(x)
 
 
 def _version(package: str) -> str | None:

@@ -28,6 +28,16 @@ def test_reader_evaluates_a_feedthrough_block_after_an_input_changed():
         assert read() == [3.0 * u]   # y = k u at the same instant, without a step
 
 
+@pytest.mark.parametrize("names", [["u"], ["y", "u"]])
+def test_reader_casts_in_the_same_pass(names):
+    g = fresh()
+    g.writer(["u"])([2])                       # an int, as a TOML start value can be
+    plain, cast = g.reader(names)(), g.reader(names, float)()
+    assert cast == [float(x) for x in plain]
+    assert all(type(x) is float for x in cast)
+    assert type(g.reader(["u"])()[0]) is int   # without cast: the value as stored
+
+
 def test_reader_follows_a_restored_state():
     g = fresh()
     read, write = g.reader(["y"]), g.writer(["u"])

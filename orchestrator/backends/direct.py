@@ -38,17 +38,23 @@ class BlockSlave:
     def accessor(self, names: list[str]):
         casts = [CAST[self.model[n].type] for n in names]
         block = self.block
-        get = block.reader(names)
         put = None   # built on first write: outputs have a reader only
         if all(c is float for c in casts):   # the common case, cast in one C-level pass
+            get = block.reader(names, float)
+
             def convert(xs):
                 return list(map(float, xs))
         else:
+            raw = block.reader(names)
+
             def convert(xs):
                 return [cast(x) for cast, x in zip(casts, xs)]
 
+            def get():
+                return convert(raw())
+
         def read() -> list:
-            return convert(self._call("fmi2Get", get))
+            return self._call("fmi2Get", get)
 
         def write(xs) -> None:
             nonlocal put
