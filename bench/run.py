@@ -295,10 +295,12 @@ def sweep(args, tmp) -> dict:
             raise RuntimeError(f"sweep case failed: {bad[0]}")
         return wall
 
-    res = interleaved({1: lambda: timed(1), 2: lambda: timed(2)}, max(1, args.repeats // 2))
+    repeats = (args.repeats + 1) // 2
+    res = interleaved({1: lambda: timed(1), 2: lambda: timed(2)}, repeats)
     per_minute = {str(w): 60.0 * cases / r["median"] for w, r in res.items()}
-    return {"measured": True, "cases": cases, "sim_time_s": stop, "backend": "direct",
-            "repeats": max(1, args.repeats // 2), "wall_s": {str(w): r["median"] for w, r in res.items()},
+    return {"measured": True, "cases": cases, "sim_time_s": stop, "backend": "direct", "repeats": repeats,
+            "walls": {str(w): r["walls"] for w, r in res.items()},
+            "wall_s": {str(w): r["median"] for w, r in res.items()},
             "per_minute": per_minute, "efficiency": per_minute["2"] / (2 * per_minute["1"]),
             "target_efficiency": TARGETS["efficiency"]}
 
@@ -434,7 +436,9 @@ def markdown(args, res: dict) -> list[str]:
         else:
             lines += [f"{w['cases']} cases of paper_nominal ({w['sim_time_s']} s each, direct backend, the "
                       "load controller's k_x varied) through `orchestrator.sweep_run.run_sweep`, a fresh output "
-                      f"folder each time; median of {w['repeats']}.", ""]
+                      f"folder each time; median of {w['repeats']}"
+                      + (f" (wall times, s: 1 process {w['walls']['1']}, 2 processes {w['walls']['2']})"
+                         if "walls" in w else "") + ".", ""]
             lines += table(["processes", "cases per minute"], [[k, f"{w['per_minute'][k]:.1f}"] for k in ("1", "2")])
             lines += [f"Parallel efficiency: {w['efficiency']:.2f}; target >= {TARGETS['efficiency']}: "
                       f"{verdict(w['efficiency'] >= TARGETS['efficiency'])}.", ""]
