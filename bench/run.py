@@ -493,7 +493,8 @@ def main(argv=None):
                 else:
                     done = {name: fn(args, tmp)}
             except Exception as exc:  # noqa: BLE001 - the message goes to the report and the exit status
-                res.setdefault("failed", {})[name] = f"{type(exc).__name__}: {exc}"
+                for key in (("realtime", "fmi") if fn is None else (name,)):   # realtime also measures fmi
+                    res.setdefault("failed", {})[key] = f"{type(exc).__name__}: {exc}"
                 print(f"bench: {name} FAILED: {exc}", flush=True)
                 continue
             for key, value in done.items():

@@ -24,6 +24,19 @@ def test_a_failed_section_is_reported_and_the_others_are_kept(tmp_path, monkeypa
     assert "bench: stiffness FAILED: boom" in capsys.readouterr().out
 
 
+def test_realtime_failing_marks_fmi_failed_too(tmp_path, monkeypatch):
+    monkeypatch.setattr(br, "RESULTS", tmp_path)
+    (tmp_path / "fmi.json").write_text(json.dumps({"machine": "old", "rows": []}))
+
+    def boom(args, tmp):
+        raise RuntimeError("no FMUs")
+    monkeypatch.setattr(br, "realtime_and_fmi", boom)
+    seen = {}
+    monkeypatch.setattr(br, "markdown", lambda args, res: seen.update(res) or [])
+    assert br.main(["--only", "fmi", "--no-doc"]) == 1
+    assert set(seen["failed"]) == {"realtime", "fmi"} and "fmi" not in seen
+
+
 def test_a_clean_run_exits_0(tmp_path, monkeypatch):
     monkeypatch.setattr(br, "RESULTS", tmp_path)
     monkeypatch.setattr(br, "size", lambda args, tmp: {"exponent": 0.5})
