@@ -1,11 +1,12 @@
 """Long runs keep the invariants and a flat memory use.
 
-Fast (default suite): the plant near hover (disturbed) for 20 s simulated at 1 ms with the direct backend
-(20000 steps, 10 to 14 s of wall time here; 60 s would take about 40 s, see the slow variant), and
-5 s through the FMU, with the resident set size (RSS) sampled at every record.
+Fast (default suite): the plant near hover (disturbed) for 60 s simulated at 1 ms with the direct backend
+(60000 steps, about 4 s of wall time with the compiled kernels; 40 s before them, when this ran 20 s
+and the 60 s run was slow), and 30 s through the FMU (5 s before), with the resident set size (RSS)
+sampled at every record.
 Slow (`pytest -m slow`, run by hand): 600 s of hover at the multi-rate default
-(scenarios/multirate_default.toml with the reference set to hover), per backend; the plant alone for
-60 s; Python allocations through the FMU with tracemalloc. Each prints its figures (pytest -s).
+(scenarios/multirate_default.toml with the reference set to hover), per backend; Python allocations
+through the FMU with tracemalloc. Each prints its figures (pytest -s).
 """
 from __future__ import annotations
 
@@ -93,27 +94,28 @@ def report(name, figures):
                                     for k, v in figures.items()))
 
 
-def test_20_s_of_hover_keeps_the_invariants_and_the_memory_flat(tmp_path, registered_fmus):
+def test_60_s_of_hover_keeps_the_invariants_and_the_memory_flat(tmp_path, registered_fmus):
     mem = Memory(0.1)
-    r, wall = hover(tmp_path, "direct", 20, 0.1, registered_fmus, [mem])
+    r, wall = hover(tmp_path, "direct", 60, 0.1, registered_fmus, [mem])
     inv = invariants(r.csv)
     growth = mem.growth(1)
-    report("hover 20 s direct", {**inv, "wall s": wall, "RSS MiB": mem.samples[-1, 1] / MiB,
-                                 "RSS growth after 5 s, kB": growth / 1e3})
-    assert inv["final time"] == 20.0 and inv["rows"] == 201
+    report("hover 60 s direct", {**inv, "wall s": wall, "RSS MiB": mem.samples[-1, 1] / MiB,
+                                 "RSS growth after 15 s, kB": growth / 1e3})
+    assert inv["final time"] == 60.0 and inv["rows"] == 601
     assert inv["load.R orthonormality"] > 0  # it did turn: the check is not vacuous
     assert all(v <= TOL for k, v in inv.items() if "|q|" in k or "orthonormality" in k), inv
     assert growth < 0.5 * MiB  # measured: about 20 kB (RSS moves in 4 kB pages)
-    assert r.summary["metrics"]["instances"]["plant"]["steps"] == 20000
+    assert r.summary["metrics"]["instances"]["plant"]["steps"] == 60000
 
 
-def test_5_s_through_the_fmu_keeps_the_memory_flat(tmp_path, registered_fmus):
+def test_30_s_through_the_fmu_keeps_the_memory_flat(tmp_path, registered_fmus):
     mem = Memory(0.05)
-    r, wall = hover(tmp_path, "fmu", 5, 0.05, registered_fmus, [mem])
+    r, wall = hover(tmp_path, "fmu", 30, 0.05, registered_fmus, [mem])
     inv = invariants(r.csv)
     growth = mem.growth(1)
-    report("hover 5 s fmu", {**inv, "wall s": wall, "RSS MiB": mem.samples[-1, 1] / MiB,
-                             "RSS growth after 1.25 s, kB": growth / 1e3})
+    report("hover 30 s fmu", {**inv, "wall s": wall, "RSS MiB": mem.samples[-1, 1] / MiB,
+                              "RSS growth after 7.5 s, kB": growth / 1e3})
+    assert inv["final time"] == 30.0 and inv["rows"] == 601
     assert all(v <= TOL for k, v in inv.items() if "|q|" in k or "orthonormality" in k), inv
     assert growth < 0.5 * MiB  # measured: 0 to 12 kB
 
@@ -149,16 +151,6 @@ def test_python_allocations_do_not_grow_through_the_fmu(tmp_path, registered_fmu
 
 
 # -- slow: run by hand ------------------------------------------------------------------------------
-@pytest.mark.slow
-def test_60_s_of_hover_with_the_direct_backend(tmp_path, registered_fmus):
-    mem = Memory(0.1)
-    r, wall = hover(tmp_path, "direct", 60, 0.1, registered_fmus, [mem])
-    inv = invariants(r.csv)
-    report("hover 60 s direct", {**inv, "wall s": wall, "RSS growth after 15 s, kB": mem.growth(1) / 1e3})
-    assert all(v <= TOL for k, v in inv.items() if "|q|" in k or "orthonormality" in k), inv
-    assert mem.growth(1) < 0.5 * MiB
-
-
 MULTIRATE = SCENARIOS / "multirate_default.toml"
 # The load starts at rest at [1.5, 2.5, 2.5] (the scenario's init.load.x): the controllers first
 # bring it 5 cm over to the set-point, then hold it there (a hover from rest at the set-point would
