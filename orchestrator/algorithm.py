@@ -23,10 +23,10 @@ passed to `on_warning` as they come.
 from __future__ import annotations
 
 import math
-import operator
 import time as clock
 
 from .errors import SimulationError
+from .picking import finite_check, picker
 from .structure import SystemStructure
 from .timebase import to_seconds
 
@@ -50,7 +50,7 @@ class _Run:
         self.adjust = []
         self.steps, self.wall = 0, 0.0
         self.guarded, self.feeding = [], {}  # connected Real outputs: slot -> "target.input, ..."
-        self._guarded_values = None
+        self._bad_output = None
 
     def plan_gather(self) -> None:
         """Where each input slot is found in [base..., feed 1's values..., feed 2's values, ...]."""
@@ -59,32 +59,21 @@ class _Run:
             for k, slot in enumerate(feed.slots):
                 where[slot] = offset + k
             offset += len(feed.slots)
-        self.gather = _picker(where)
+        self.gather = picker(where)
 
     def guard(self) -> None:
         """Set up the check of the connected Real outputs (after `guarded` is filled)."""
-        pick = operator.itemgetter(*self.guarded) if self.guarded else None
-        self._guarded_values = (lambda v: (pick(v),)) if len(self.guarded) == 1 else pick
+        self._bad_output = finite_check(self.guarded) if self.guarded else None
 
     def publish(self, m: int) -> None:
         values = self.read()
-        # a NaN or Inf never crosses a connection; their sum is finite unless one of them is not
-        # (or it overflows: then the slot-by-slot look finds nothing and the values pass)
-        if self._guarded_values is not None and not math.isfinite(sum(self._guarded_values(values))):
-            for k in self.guarded:
-                if not math.isfinite(values[k]):
-                    raise SimulationError(self.name, f"output {self.out_names[k]} is {values[k]!r}",
-                                          f"it feeds {self.feeding[k]}")
+        # a NaN or Inf never crosses a connection
+        k = self._bad_output(values) if self._bad_output is not None else None
+        if k is not None:
+            raise SimulationError(self.name, f"output {self.out_names[k]} is {values[k]!r}",
+                                  f"it feeds {self.feeding[k]}")
         self.before, self.before_at = self.outputs, self.outputs_at
         self.outputs, self.outputs_at = values, m
-
-
-def _picker(slots: list[int]):
-    """A function giving the items at `slots` of a sequence, as a tuple (itemgetter's speed, any length)."""
-    if len(slots) == 1:
-        only = slots[0]
-        return lambda seq: (seq[only],)
-    return operator.itemgetter(*slots) if slots else (lambda seq: ())
 
 
 class _Feed:
@@ -93,7 +82,7 @@ class _Feed:
     def __init__(self, source: _Run, pairs, period: int, extrapolate: list[bool]):
         self.source, self.pairs, self.period = source, pairs, period
         self.slots = [i for _, i in pairs]        # the target's input slots, in the order of `cur`
-        self._pick = _picker([o for o, _ in pairs])
+        self._pick = picker([o for o, _ in pairs])
         self.extrapolate = extrapolate if any(extrapolate) else None
         self.cur, self.cur_at, self.prev, self.prev_at = None, None, None, None
 
@@ -180,12 +169,12 @@ class Master:
             groups.setdefault((run.name, out), []).append((col, slot))
         order, self._row_groups = [], []
         for (name, out), cells in groups.items():
-            self._row_groups.append((self.runs[name], out, _picker([slot for _, slot in cells])))
+            self._row_groups.append((self.runs[name], out, picker([slot for _, slot in cells])))
             order += [col for col, _ in cells]
         where = [0] * len(order)
         for k, col in enumerate(order):
             where[col] = k
-        self._row_order = _picker(where)
+        self._row_order = picker(where)
 
     # -- execution ------------------------------------------------------------------------------
     def seconds(self, m: int) -> float:

@@ -7,10 +7,8 @@ An observer may raise SimulationError in sample() to stop the run (FiniteGuard d
 """
 from __future__ import annotations
 
-import math
-import operator
-
 from .errors import SimulationError
+from .picking import finite_check
 
 
 class Observer:
@@ -28,15 +26,11 @@ class FiniteGuard(Observer):
     """Stops the run at the first NaN or Inf in a recorded real value, naming instance and variable."""
 
     def start(self, columns, types, start_time, stop_time):
-        self.reals = [(k, c) for k, (c, t) in enumerate(zip(columns, types)) if t == "Real"]
-        ks = [k for k, _ in self.reals]
-        self._pick = (lambda row: [row[k] for k in ks]) if len(ks) < 2 else operator.itemgetter(*ks)
+        self.columns = columns
+        self._bad = finite_check([k for k, t in enumerate(types) if t == "Real"])
 
     def sample(self, time, row):
-        # their sum is finite unless one of them is not (or it overflows: then the look below finds none)
-        if math.isfinite(sum(self._pick(row))):
-            return
-        for k, column in self.reals:
-            if not math.isfinite(row[k]):
-                instance, _, variable = column.partition(".")
-                raise SimulationError(instance, f"recorded value {variable} is {row[k]!r}", time=time)
+        k = self._bad(row)
+        if k is not None:
+            instance, _, variable = self.columns[k].partition(".")
+            raise SimulationError(instance, f"recorded value {variable} is {row[k]!r}", time=time)
