@@ -33,17 +33,19 @@ class CsvRecorder(Observer):
         self.rows, self._file = 0, None
 
     def start(self, columns, types, start_time, stop_time):
-        self._format = [FORMAT[t] for t in types]
-        # all Real (the usual case): one map() pass instead of a Python loop per value
-        self._one_format = self._format[0] if len(set(self._format)) == 1 else None
+        formats = [FORMAT[t] for t in types]
+        # all Real (the usual case): one map() pass, no Python call per value
+        if len(set(formats)) == 1:
+            self._cells = lambda row, f=formats[0]: map(f, row)
+        else:
+            self._cells = lambda row: map(_apply, formats, row)
         self._file = open(self.path, "w", encoding="utf-8", newline="\n")
         self._file.write(",".join(["time"] + [csv_column(c) for c in columns]) + "\n")
         self._file.flush()
         self._flushed = clock.monotonic()
 
     def sample(self, time, row):
-        cells = map(self._one_format, row) if self._one_format else map(_apply, self._format, row)
-        self._file.write(repr(time) + "," + ",".join(cells) + "\n" if row else repr(time) + "\n")
+        self._file.write(",".join([repr(time), *self._cells(row)]) + "\n")
         self.rows += 1
         if clock.monotonic() - self._flushed > self.flush_seconds:
             self._file.flush()
