@@ -80,7 +80,8 @@ def interleaved(cases: dict, repeats: int) -> dict:
 
 
 # -- sections -----------------------------------------------------------------------------------
-def realtime_and_fmi(args, tmp) -> tuple[dict, dict]:
+def realtime_and_fmi(args, tmp) -> dict:
+    """The sections realtime and fmi: the same runs measure both."""
     sets = [f"stop_time={args.sim_time}"]
     cases = {}
     for name in ("paper_nominal", "multirate_default"):
@@ -95,7 +96,7 @@ def realtime_and_fmi(args, tmp) -> tuple[dict, dict]:
     fmi = {"rows": [{"scenario": name, "fmu_s": res[(name, "fmu")]["median"], "direct_s": res[(name, "direct")]["median"],
                      "ratio": res[(name, "fmu")]["median"] / res[(name, "direct")]["median"]}
                     for name in ("paper_nominal", "multirate_default")], "target": TARGETS["fmi"]}
-    return realtime, fmi
+    return {"realtime": realtime, "fmi": fmi}
 
 
 def full(args, tmp) -> dict:
@@ -479,29 +480,28 @@ def main(argv=None):
     res = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
                       f"numpy {np.__version__}"}
     RESULTS.mkdir(parents=True, exist_ok=True)
-    steps = [("full", full), ("realtime", None), ("kernels", kernels), ("floor", floor), ("master", master),
-             ("stiffness", stiffness), ("size", size), ("sweep", sweep), ("profile", profile)]
+    # each measurement: the sections it gives, and a function returning them as section -> result
+    single = [(name, globals()[name]) for name in SECTIONS if name not in ("realtime", "fmi")]  # named alike
+    measurements = [(("realtime", "fmi"), realtime_and_fmi)] + [
+        ((name,), lambda args, tmp, fn=fn, name=name: {name: fn(args, tmp)}) for name, fn in single]
     with tempfile.TemporaryDirectory(prefix="quadload_bench_") as tmp:
         tmp = Path(tmp)
-        for name, fn in steps:
-            wanted = only & ({"realtime", "fmi"} if name == "realtime" else {name})
-            if not wanted:
+        for names, measure in measurements:
+            if not only & set(names):
                 continue
+            label = "+".join(names)
             try:   # one failed section is reported and the others still run; each is saved when done
-                if fn is None:
-                    done = dict(zip(("realtime", "fmi"), realtime_and_fmi(args, tmp)))
-                else:
-                    done = {name: fn(args, tmp)}
+                done = measure(args, tmp)
             except Exception as exc:  # noqa: BLE001 - the message goes to the report and the exit status
-                for key in (("realtime", "fmi") if fn is None else (name,)):   # realtime also measures fmi
-                    res.setdefault("failed", {})[key] = f"{type(exc).__name__}: {exc}"
-                print(f"bench: {name} FAILED: {exc}", flush=True)
+                for name in names:
+                    res.setdefault("failed", {})[name] = f"{type(exc).__name__}: {exc}"
+                print(f"bench: {label} FAILED: {exc}", flush=True)
                 continue
             for key, value in done.items():
                 res[key] = value
                 (RESULTS / f"{key}.json").write_text(json.dumps({"machine": res["machine"], **value}, indent=2,
                                                                 default=str) + "\n")
-            print(f"bench: {name} done", flush=True)
+            print(f"bench: {label} done", flush=True)
     for name in SECTIONS:   # the doc shows every section: those not run now from their last results
         if name not in res and name not in res.get("failed", {}) and (RESULTS / f"{name}.json").exists():
             res[name] = json.loads((RESULTS / f"{name}.json").read_text())
