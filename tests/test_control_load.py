@@ -11,6 +11,7 @@ from components.control.load_block import LoadController
 from components.control.reference import Reference, Trajectory
 from components.errors import NumericalError, ParameterError
 from components.manifold import E3, cross, expm_so3, hat, normalize
+from components.native import kernel_variable
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.params import PlantParams, allocation_matrix
 from plant_cases import excited_state
@@ -223,9 +224,12 @@ def test_every_input_is_an_output_of_the_plants_or_the_reference_by_name():
         outs = set(plant.interface.names) | set(Reference().interface.names)
         missing = [v.name for v in ctrl.interface.of("input") if v.name not in outs]
         assert not missing
-        for v in ctrl.interface.of("parameter"):
-            if v.name in plant.interface and v.name != "kernel":  # kernel: each block's own implementation
-                assert plant.interface[v.name].start == v.start, v.name
+        # the physical parameters both declare start equal; `kernel` is each block's own implementation
+        shared = [v for v in ctrl.interface.of("parameter")
+                  if v.name in plant.interface and v.name != kernel_variable().name]
+        assert shared                                   # not vacuous: m_L, J_L, ... are compared
+        for v in shared:
+            assert plant.interface[v.name].start == v.start, v.name
 
 
 @pytest.mark.parametrize("kernel", ["numpy", "native"])
