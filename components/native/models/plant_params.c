@@ -1,0 +1,124 @@
+/* components/plant/params.py's checks, worded as it words them, and the set-up linear algebra
+   that the Python side does with numpy. */
+#include "plant_params.h"
+
+#include <math.h>
+#include <stdio.h>
+
+#include "linalg.h"
+
+#define RANK_TOL 1e-9          /* params.py: numpy.linalg.matrix_rank(P, tol=1e-9) */
+#define SYMMETRY_TOL 1e-9
+
+int ql_check_positive(QlProblemFn problem, void *ctx, const char *name, double x, int allow_zero) {
+    if (isfinite(x) && (allow_zero ? x >= 0 : x > 0)) return 0;
+    char text[128], b[QL_REPR_MAX];
+    snprintf(text, sizeof text, "must be a finite number %s, got %s", allow_zero ? ">= 0" : "> 0", ql_repr(x, b));
+    problem(ctx, name, text);
+    return 1;
+}
+
+int ql_check_finite(QlProblemFn problem, void *ctx, const char *name, double x) {
+    if (isfinite(x)) return 0;
+    char text[128], b[QL_REPR_MAX];
+    snprintf(text, sizeof text, "must be a finite number, got %s", ql_repr(x, b));
+    problem(ctx, name, text);
+    return 1;
+}
+
+/* repr of J.tolist(): "[[a, b, c], [d, e, f], [g, h, i]]" */
+static void matrix_repr(const double J[3][3], char *buf, size_t size) {
+    char row[3][200];
+    for (int i = 0; i < 3; i++) ql_repr_list(J[i], 3, row[i], sizeof row[i]);
+    snprintf(buf, size, "[%s, %s, %s]", row[0], row[1], row[2]);
+}
+
+static int inertia_problem(QlProblemFn problem, void *ctx, const char *name, const char *what, const char *repr) {
+    char text[QL_MESSAGE_MAX];
+    snprintf(text, sizeof text, "%s%s", what, repr);
+    problem(ctx, name, text);
+    return 1;
+}
+
+int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[3][3]) {
+    double scale = 1.0, asym = 0.0;
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) {
+            if (!isfinite(J[i][k])) return inertia_problem(problem, ctx, name, "must be a finite 3 x 3 matrix", "");
+            scale = fmax(scale, fabs(J[i][k]));
+            asym = fmax(asym, fabs(J[i][k] - J[k][i]));
+        }
+    char repr[800];
+    if (asym > SYMMETRY_TOL * scale) {
+        matrix_repr(J, repr, sizeof repr);
+        return inertia_problem(problem, ctx, name, "must be symmetric, got ", repr);
+    }
+    double w[3], V[9], work[9];
+    ql_sym_eigen(&J[0][0], 3, w, V, work);
+    if (w[0] > 0) return 0;
+    ql_repr_list(w, 3, repr, sizeof repr);
+    return inertia_problem(problem, ctx, name, "must be positive definite, eigenvalues are ", repr);
+}
+
+/* P = [I ... I; hat(r_1) ... hat(r_n)], 6 x 3n row-major (params.py allocation_matrix) */
+static void allocation_matrix(int n, const double r[][3], double *P) {
+    int cols = 3 * n;
+    for (int j = 0; j < n; j++) {
+        const double *x = r[j];
+        double hat[3][3] = {{0.0, -x[2], x[1]}, {x[2], 0.0, -x[0]}, {-x[1], x[0], 0.0}};
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                P[a * cols + 3 * j + b] = a == b;
+                P[(3 + a) * cols + 3 * j + b] = hat[a][b];
+            }
+    }
+}
+
+int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3]) {
+    for (int j = 0; j < n; j++)
+        for (int a = 0; a < 3; a++)
+            if (!isfinite(r[j][a])) {
+                problem(ctx, "attach[j].r", "attachment points must be finite 3-vectors");
+                return 1;
+            }
+    char text[300];
+    if (n < 3) {
+        snprintf(text, sizeof text, "at least 3 cables are needed, got %d", n);
+        problem(ctx, "attach[j].r", text);
+        return 1;
+    }
+    double P[6 * 3 * n], work[6 * 3 * n], s[6];
+    allocation_matrix(n, r, P);
+    ql_singular_values(P, 6, 3 * n, s, work);
+    int rank = 0;
+    for (int k = 0; k < 6; k++) rank += s[k] > RANK_TOL;
+    if (rank == 6) return 0;
+    snprintf(text, sizeof text, "the 6 x %d allocation matrix P has rank %d < 6: the cables cannot produce every "
+             "load force and moment (points collinear?)", 3 * n, rank);
+    problem(ctx, "attach[j].r", text);
+    return 1;
+}
+
+void ql_principal(const double J[3][3], double I[3], double V[3][3]) {
+    double work[9];
+    ql_sym_eigen(&J[0][0], 3, I, &V[0][0], work);
+}
+
+void ql_allocation_pinv(int n, const double r[][3], double *P_pinv) {
+    int cols = 3 * n;
+    double P[6 * cols], PPt[36], inv[36], work[36 + 6];
+    allocation_matrix(n, r, P);
+    for (int a = 0; a < 6; a++)
+        for (int b = 0; b < 6; b++) {
+            double s = 0.0;
+            for (int k = 0; k < cols; k++) s += P[a * cols + k] * P[b * cols + k];
+            PPt[a * 6 + b] = s;
+        }
+    ql_inverse(PPt, inv, 6, work);
+    for (int k = 0; k < cols; k++)
+        for (int b = 0; b < 6; b++) {
+            double s = 0.0;
+            for (int a = 0; a < 6; a++) s += P[a * cols + k] * inv[a * 6 + b];
+            P_pinv[k * 6 + b] = s;
+        }
+}

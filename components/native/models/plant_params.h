@@ -1,0 +1,28 @@
+/* The plant parameters' checks (components/plant/params.py) with its wording, and the set-up
+   quantities computed from them (principal axes, the allocation pseudo-inverse). Each check
+   reports what is wrong through `problem` (name: the parameter, text: the ParameterError message
+   after "parameter '<name>': ") and returns how many problems it reported. */
+#ifndef QL_PLANT_PARAMS_H
+#define QL_PLANT_PARAMS_H
+
+#include "model.h"
+
+/* "must be a finite number > 0, got <x>" (">= 0" when allow_zero) */
+int ql_check_positive(QlProblemFn problem, void *ctx, const char *name, double x, int allow_zero);
+
+/* finite, symmetric to 1e-9 of its scale, positive definite ("eigenvalues are [...]") */
+int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[3][3]);
+
+/* attach[j].r: finite, n >= 3, and the 6 x 3n allocation matrix P of rank 6 (singular values > 1e-9) */
+int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3]);
+
+/* Block.param_vector's "must be a finite number, got <x>" */
+int ql_check_finite(QlProblemFn problem, void *ctx, const char *name, double x);
+
+/* cartesian.py _principal: eigenvalues I ascending, V its eigenvectors as columns with det V = +1 */
+void ql_principal(const double J[3][3], double I[3], double V[3][3]);
+
+/* P^T (P P^T)^-1, 3n x 6 row-major (components/control/load.py LoadLaw); P of rank 6 */
+void ql_allocation_pinv(int n, const double r[][3], double *P_pinv);
+
+#endif
