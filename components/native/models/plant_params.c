@@ -26,11 +26,16 @@ int ql_check_finite(QlProblemFn problem, void *ctx, const char *name, double x) 
     return 1;
 }
 
-/* repr of J.tolist(): "[[a, b, c], [d, e, f], [g, h, i]]" */
-static void matrix_repr(const double J[3][3], char *buf, size_t size) {
-    char row[3][200];
-    for (int i = 0; i < 3; i++) ql_repr_list(J[i], 3, row[i], sizeof row[i]);
-    snprintf(buf, size, "[%s, %s, %s]", row[0], row[1], row[2]);
+const char *ql_repr_rows(const double *x, int rows, int cols, char *buf, size_t size) {
+    size_t at = 0;
+    char row[1024];
+    for (int i = 0; i <= rows && at < size; i++) {
+        const char *piece = i == rows ? "]" : ql_repr_list(x + i * cols, cols, row, sizeof row);
+        int w = snprintf(buf + at, size - at, "%s%s", i == 0 ? "[" : (i == rows ? "" : ", "), piece);
+        if (w < 0) break;
+        at += (size_t)w;
+    }
+    return buf;
 }
 
 static int inertia_problem(QlProblemFn problem, void *ctx, const char *name, const char *what, const char *repr) {
@@ -40,7 +45,7 @@ static int inertia_problem(QlProblemFn problem, void *ctx, const char *name, con
     return 1;
 }
 
-int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[3][3]) {
+int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[][3]) {
     double scale = 1.0, asym = 0.0;
     for (int i = 0; i < 3; i++)
         for (int k = 0; k < 3; k++) {
@@ -50,7 +55,7 @@ int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const dou
         }
     char repr[800];
     if (asym > SYMMETRY_TOL * scale) {
-        matrix_repr(J, repr, sizeof repr);
+        ql_repr_rows(&J[0][0], 3, 3, repr, sizeof repr);
         return inertia_problem(problem, ctx, name, "must be symmetric, got ", repr);
     }
     double w[3], V[9], work[9];
@@ -99,7 +104,7 @@ int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[]
     return 1;
 }
 
-void ql_principal(const double J[3][3], double I[3], double V[3][3]) {
+void ql_principal(const double J[][3], double I[3], double V[][3]) {
     double work[9];
     ql_sym_eigen(&J[0][0], 3, I, &V[0][0], work);
 }

@@ -11,7 +11,7 @@
 int ql_check_positive(QlProblemFn problem, void *ctx, const char *name, double x, int allow_zero);
 
 /* finite, symmetric to 1e-9 of its scale, positive definite ("eigenvalues are [...]") */
-int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[3][3]);
+int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[][3]);
 
 /* attach[j].r: finite, n >= 3, and the 6 x 3n allocation matrix P of rank 6 (singular values > 1e-9) */
 int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3]);
@@ -19,8 +19,11 @@ int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[]
 /* Block.param_vector's "must be a finite number, got <x>" */
 int ql_check_finite(QlProblemFn problem, void *ctx, const char *name, double x);
 
+/* repr of a rows x cols array's tolist(): "[[a, b], [c, d]]" into buf (size bytes) */
+const char *ql_repr_rows(const double *x, int rows, int cols, char *buf, size_t size);
+
 /* cartesian.py _principal: eigenvalues I ascending, V its eigenvectors as columns with det V = +1 */
-void ql_principal(const double J[3][3], double I[3], double V[3][3]);
+void ql_principal(const double J[][3], double I[3], double V[][3]);
 
 /* P^T (P P^T)^-1, 3n x 6 row-major (components/control/load.py LoadLaw); P of rank 6 */
 void ql_allocation_pinv(int n, const double r[][3], double *P_pinv);
