@@ -1,0 +1,215 @@
+/* The LoadController block (components/control/load_block.py) as a complete C model around the
+   kernel components/native/load.c: the parameters' checks in the block's order and wording,
+   load.c's parameter vector (load_native.py parameter_vector: J_L symmetrized as PlantParams
+   keeps it, J_inv, P_pinv = P^T (P P^T)^-1), the rest command, and evaluate with the block's
+   input checks and messages. Direct feedthrough, no memory: every step and every evaluate
+   applies the law to the inputs present. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "linalg.h"
+#include "model.h"
+#include "model_common.h"
+#include "plant_params.h"
+#include "py_text.h"
+#include "vec3.h"
+
+/* components/native/load.c */
+int load_sizes(const double *par, double *sizes);
+int load_evaluate(const double *par, const double *in, double *out, double *work);
+int load_law(const double *par, const double *in, double *out, double *work);
+enum { LOAD_OK, LOAD_INPUT_NOT_FINITE, LOAD_OFF_MANIFOLD, LOAD_OUTPUT_NOT_FINITE };
+
+#define MANIFOLD_TOL 1e-6      /* components/manifold.py */
+#define MU_MIN 1e-9            /* components/control/load.py */
+
+/* the parameter vector's head (load.c's P_N .. P_KW), then J_L, J_inv, r, P_pinv */
+enum { HEAD = 14, PAR_J = HEAD, PAR_JINV = PAR_J + 9, PAR_R = PAR_JINV + 9, PAR_PINV = PAR_R + 3 * QL_N };
+typedef char lc_par_size_[PAR_PINV + 18 * QL_N == LC_PAR ? 1 : -1];
+
+static const char *const ACCEL_SOURCES[] = {"model", "measured", NULL};
+static const char *const GAIN_NAMES[] = {"k_x", "k_v", "k_R", "k_Omega", "k_q", "k_omega"};
+static const char REST[] = "the outputs are the rest command (load at rest, level, cables vertical)";
+
+/* -- parameters: LoadController.prepare, then law() ------------------------------------------------ */
+
+static void gains(const Reals *r, double k[6]) {
+    const double g[6] = {r->k_x, r->k_v, r->k_R, r->k_Omega, r->k_q, r->k_omega};
+    memcpy(k, g, sizeof g);
+}
+
+/* Block.param_vector of J_L's and attach[j].r's elements, named as the interface names them */
+static int finite_elements(QlProblemFn problem, void *ctx, const char *fmt, const double (*x)[3], int rows) {
+    int bad = 0;
+    char name[64];
+    for (int a = 0; a < rows; a++)
+        for (int b = 0; b < 3; b++) {
+            snprintf(name, sizeof name, fmt, a + 1, b + 1);
+            bad += ql_check_finite(problem, ctx, name, x[a][b]);
+        }
+    return bad;
+}
+
+/* PlantParams.validate's checks of what the controller uses; a parameter already reported as not
+   finite is not reported again */
+static int plant_checks(const Reals *r, QlProblemFn problem, void *ctx) {
+    static const char *const NAMES[] = {"m_L", "m_Q", "L", "g"};
+    const double x[4] = {r->m_L, r->m_Q, r->L, r->g};
+    int finite[4], bad = 0;
+    for (int k = 0; k < 4; k++) {
+        finite[k] = !ql_check_finite(problem, ctx, NAMES[k], x[k]);
+        bad += !finite[k];
+    }
+    int bad_J = finite_elements(problem, ctx, "J_L[%d,%d]", r->J_L, 3);
+    int bad_r = finite_elements(problem, ctx, "attach[%d].r[%d]", r->attach_r, QL_N);
+    for (int k = 0; k < 4; k++)
+        if (finite[k]) bad += ql_check_positive(problem, ctx, NAMES[k], x[k], k == 3);
+    if (!bad_J) bad += ql_check_inertia(problem, ctx, "J_L", r->J_L);
+    if (!bad_r) bad += ql_check_attachments(problem, ctx, QL_N, r->attach_r);
+    return bad + bad_J + bad_r;
+}
+
+int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
+    int bad = ql_check_kernel(problem, ctx, m->s.kernel) + plant_checks(&m->r, problem, ctx);
+    double k[6];
+    char text[128], buf[QL_REPR_MAX];
+    gains(&m->r, k);
+    for (int i = 0; i < 6; i++)                                   /* LoadGains */
+        if (!(isfinite(k[i]) && k[i] > 0)) {
+            snprintf(text, sizeof text, "gains must be finite and > 0, got %s", ql_repr(k[i], buf));
+            problem(ctx, GAIN_NAMES[i], text);
+            bad++;
+        }
+    return bad + (ql_check_choice(problem, ctx, "accel_source", "", m->s.accel_source, ACCEL_SOURCES) < 0);
+}
+
+/* load.c's par: n, accel_measured, MANIFOLD_TOL, MU_MIN, m_L, m_Q, L, g, gains, J_L, J_inv, r, P_pinv */
+static QlStatus build(Model *m) {
+    const Reals *r = &m->r;
+    double *par = m->st.par, work[12], sizes[4];
+    const double head[8] = {QL_N, ql_choice(m->s.accel_source, ACCEL_SOURCES), MANIFOLD_TOL, MU_MIN,
+                            r->m_L, r->m_Q, r->L, r->g};
+    memcpy(par, head, sizeof head);
+    gains(r, par + 8);
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) par[PAR_J + 3 * a + b] = 0.5 * (r->J_L[a][b] + r->J_L[b][a]);
+    if (ql_inverse(par + PAR_J, par + PAR_JINV, 3, work))
+        return ql_fail(m, QL_RUNTIME_ERROR, "%s: J_L passed its checks but is singular", MODEL_IDENTIFIER);
+    memcpy(par + PAR_R, r->attach_r, sizeof r->attach_r);
+    ql_allocation_pinv(QL_N, r->attach_r, par + PAR_PINV);
+    if (load_sizes(par, sizes) != LOAD_OK || sizes[0] != LC_PAR || sizes[1] != LC_IN || sizes[2] != LC_OUT ||
+        sizes[3] != LC_WORK)
+        return ql_fail(m, QL_RUNTIME_ERROR, "%s: components/native/load.c's layouts are not load_controller.h's",
+                       MODEL_IDENTIFIER);
+    return QL_OK;
+}
+
+/* -- evaluate ------------------------------------------------------------------------------------- */
+
+static QlStatus output_not_finite(Model *m, const double *out) {
+    int k = 0;
+    while (k < LC_OUT - 1 && isfinite(out[k])) k++;
+    const char *name = ql_nth_real(QL_OUTPUT, k)->name;        /* ctrl.<group>[...]: the group is named */
+    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: %.*s is not finite", MODEL_IDENTIFIER, (int)strcspn(name, "["), name);
+}
+
+static QlStatus input_not_finite(Model *m, const double *in) {
+    int k = 0;
+    while (k < LC_IN - 1 && isfinite(in[k])) k++;
+    char buf[QL_REPR_MAX];
+    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: input %s is %s", MODEL_IDENTIFIER, ql_nth_real(QL_INPUT, k)->name,
+                   ql_repr(in[k], buf));
+}
+
+/* manifold.py manifold_problem(name, R, "R"): the problem into text, or NULL */
+static const char *rotation_problem(const char *name, const double R[3][3], char *text, size_t size) {
+    double G[9], err = 0.0, c[3];
+    char b1[QL_REPR_MAX], b2[QL_REPR_MAX];
+    m3t_mul(&R[0][0], &R[0][0], G);
+    for (int e = 0; e < 9; e++) err = fmax(err, fabs(G[e] - (e % 4 == 0)));
+    v3_cross(R[1], R[2], c);
+    double det = v3_dot(R[0], c);
+    if (err <= MANIFOLD_TOL && det > 0) return NULL;
+    snprintf(text, size, "%s is not a rotation (max |R^T R - I| = %s, det = %s)", name, ql_g(err, 3, b1),
+             ql_g(det, 3, b2));
+    return text;
+}
+
+/* manifold.py manifold_problem(name, q, "S2") */
+static const char *unit_problem(const char *name, const double *q, char *text, size_t size) {
+    double n = v3_norm(q);
+    char buf[QL_REPR_MAX];
+    if (fabs(n - 1.0) <= MANIFOLD_TOL) return NULL;
+    snprintf(text, size, "%s is not a unit vector (norm %s)", name, ql_g(n, 6, buf));
+    return text;
+}
+
+/* LoadController.input_problem: the first input off its manifold, or NULL */
+static const char *input_problem(const Model *m, char *text, size_t size) {
+    const char *p = rotation_problem("load.R", m->r.load_R, text, size);
+    if (!p) p = rotation_problem("ref.R", m->r.ref_R, text, size);
+    char name[32];
+    for (int j = 0; j < QL_N && !p; j++) {
+        snprintf(name, sizeof name, "cable[%d].q", j + 1);
+        p = unit_problem(name, m->r.cable_q[j], text, size);
+    }
+    return p;
+}
+
+static QlStatus evaluate(Model *m) {
+    double in[LC_IN], out[LC_OUT], work[LC_WORK];
+    char problem[256];
+    ql_gather(QL_REALS(m), QL_INPUT, in);
+    int rc = load_evaluate(m->st.par, in, out, work);
+    if (rc == LOAD_INPUT_NOT_FINITE) return input_not_finite(m, in);
+    if (rc == LOAD_OFF_MANIFOLD) {          /* off, or near enough the limit that manifold.py's rule decides */
+        int fallback = ql_not_yet_valid(m, input_problem(m, problem, sizeof problem), REST);
+        if (fallback < 0) return QL_DISCARD;
+        if (fallback > 0) {
+            ql_scatter(QL_REALS(m), QL_OUTPUT, m->st.rest);
+            return QL_OK;
+        }
+        rc = load_law(m->st.par, in, out, work);
+    }
+    if (rc == LOAD_OUTPUT_NOT_FINITE) return output_not_finite(m, out);
+    if (rc != LOAD_OK)
+        return ql_fail(m, QL_RUNTIME_ERROR, "%s: components/native/load.c returned %d unexpectedly",
+                       MODEL_IDENTIFIER, rc);
+    ql_scatter(QL_REALS(m), QL_OUTPUT, out);
+    return QL_OK;
+}
+
+/* LoadController.rest_command: the law's outputs for the load at rest, level, with vertical cables,
+   on its reference (zero errors, each cable a share of the weight) */
+static QlStatus rest_command(Model *m) {
+    Reals rest = m->r;
+    double in[LC_IN] = {0.0}, work[LC_WORK];
+    ql_scatter((double *)&rest, QL_INPUT, in);
+    for (int i = 0; i < 3; i++) rest.load_R[i][i] = rest.ref_R[i][i] = 1.0;
+    for (int j = 0; j < QL_N; j++) rest.cable_q[j][2] = -1.0;
+    ql_gather((const double *)&rest, QL_INPUT, in);
+    int rc = load_law(m->st.par, in, m->st.rest, work);
+    return rc == LOAD_OUTPUT_NOT_FINITE ? output_not_finite(m, m->st.rest) : QL_OK;
+}
+
+/* -- the model API -------------------------------------------------------------------------------- */
+
+QlStatus model_setup(Model *m) {
+    QlStatus s = ql_validate_first(m);
+    if (s == QL_OK) s = build(m);
+    if (s == QL_OK) s = rest_command(m);
+    return s == QL_OK ? evaluate(m) : s;
+}
+
+QlStatus model_step(Model *m, double t, double h) {
+    (void)t;
+    (void)h;
+    return evaluate(m);
+}
+
+QlStatus model_evaluate(Model *m) { return evaluate(m); }
+
+QlStatus model_restored(Model *m) { (void)m; return QL_OK; }      /* everything is in st */
+
+void model_free(Model *m) { (void)m; }

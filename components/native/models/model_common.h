@@ -1,0 +1,25 @@
+/* Helpers that several C models share beyond model_support.c and py_text.c: the check of a String
+   enumeration, model_setup's validation that fails with the first problem, and the Reals of one
+   causality as one array in interface order (the order the Python blocks and the kernels use). */
+#ifndef QL_MODEL_COMMON_H
+#define QL_MODEL_COMMON_H
+
+#include "model.h"
+
+/* The index of `value` in the NULL-terminated `allowed`; else reports
+   "unknown <what><repr(value)>; allowed: a, b, c" under `name` and returns -1. */
+int ql_check_choice(QlProblemFn problem, void *ctx, const char *name, const char *what, const char *value,
+                    const char *const *allowed);
+
+/* model_validate(m), failing with its first problem as the ParameterError (QL_ERROR), else QL_OK. */
+QlStatus ql_validate_first(Model *m);
+
+/* The Reals of causality c in interface order, from the Reals array `reals` into buf (returns
+   how many), and back. */
+int ql_gather(const double *reals, QlCausality c, double *buf);
+void ql_scatter(double *reals, QlCausality c, const double *buf);
+
+/* The k-th Real of causality c in interface order (NULL: none). */
+const QlVariable *ql_nth_real(QlCausality c, int k);
+
+#endif

@@ -1,0 +1,163 @@
+/* The Reference block (components/control/reference.py) as a complete C model around the kernel
+   components/native/reference.c: the parameters' checks of Reference.trajectory and
+   Trajectory.__post_init__ in their order and wording, reference.c's parameters as
+   reference_native.py's ReferenceKernel builds them (the smooth start's offset ramp_from - path(0)
+   included), and the trajectory published at the start time and at t + h after each step.
+   No inputs, no memory beyond the parameters. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model.h"
+#include "model_common.h"
+#include "plant_params.h"      /* ql_check_finite */
+#include "py_text.h"
+#include "vec3.h"
+
+/* components/native/reference.c */
+int reference_evaluate(const double *p, const double *t, double *out);
+enum { REF_OUT = 36 };
+
+enum { K_PAPER, K_HOVER, K_LINE, K_CIRCLE };   /* TRAJECTORIES' order, reference.c's kinds */
+static const char *const TRAJECTORIES[] = {"paper", "hover", "line", "circle", NULL};
+static const char *const HEADINGS[] = {"auto", "tangent", "fixed", NULL};
+enum { H_AUTO, H_TANGENT, H_FIXED };
+/* reference.c's p */
+enum { P_KIND, P_TANGENT, P_RAMP, P_YAW, P_FADE, P_SPEED, P_RADIUS, P_CENTER, P_DIR = P_CENTER + 3,
+       P_OFFSET = P_DIR + 3 };
+typedef char ref_params_size_[P_OFFSET + 3 == REF_PARAMS ? 1 : -1];
+
+static const double PI = 3.141592653589793;   /* math.pi */
+
+/* -- parameters ----------------------------------------------------------------------------------- */
+
+/* Block.param_vector of a 3-vector parameter: how many of its elements are not finite */
+static int finite_vector(QlProblemFn problem, void *ctx, const char *group, const double *x) {
+    int bad = 0;
+    char name[32];
+    for (int i = 0; i < 3; i++) {
+        snprintf(name, sizeof name, "%s[%d]", group, i + 1);
+        bad += ql_check_finite(problem, ctx, name, x[i]);
+    }
+    return bad;
+}
+
+/* Trajectory.has_tangent */
+static int has_tangent(int kind, const double *d) {
+    if (kind == K_HOVER) return 0;
+    return kind != K_LINE || hypot(d[0], d[1]) > 1e-9 * v3_norm(d);
+}
+
+/* Trajectory.__post_init__'s checks of the path; a value already reported as not finite is not
+   judged again */
+static int path_checks(const Model *m, int kind, int heading, int bad_direction, QlProblemFn problem, void *ctx) {
+    const Reals *r = &m->r;
+    char text[QL_MESSAGE_MAX], repr[QL_MESSAGE_MAX - 300], b[3][QL_REPR_MAX];
+    int bad = 0;
+    if (isfinite(r->ramp_time) && !(r->ramp_time >= 0.0)) {
+        snprintf(text, sizeof text, "must be >= 0 s (0: no smooth start), got %s", ql_repr(r->ramp_time, b[0]));
+        problem(ctx, "ramp_time", text);
+        bad++;
+    }
+    if (kind == K_CIRCLE && isfinite(r->radius) && !(r->radius > 0.0)) {
+        snprintf(text, sizeof text, "a circle needs radius > 0 m, got %s", ql_repr(r->radius, b[0]));
+        problem(ctx, "radius", text);
+        bad++;
+    }
+    if (bad_direction) return bad;
+    if (kind == K_LINE && !(v3_norm(r->direction) > 0.0)) {
+        problem(ctx, "direction", "a line needs a non-zero direction vector");
+        bad++;
+    }
+    if (heading == H_TANGENT && !has_tangent(kind, r->direction)) {    /* list(d): numpy 2's float64 repr */
+        snprintf(text, sizeof text, "trajectory %s with direction [np.float64(%s), np.float64(%s), np.float64(%s)] "
+                 "has no horizontal tangent to head along; use heading = 'fixed' (or 'auto')",
+                 ql_repr_str(m->s.trajectory, strlen(m->s.trajectory), repr, sizeof repr), ql_repr(r->direction[0], b[0]),
+                 ql_repr(r->direction[1], b[1]), ql_repr(r->direction[2], b[2]));
+        problem(ctx, "heading", text);
+        bad++;
+    }
+    return bad;
+}
+
+int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
+    const Reals *r = &m->r;
+    int bad = finite_vector(problem, ctx, "center", r->center);                   /* Reference.trajectory */
+    int bad_direction = finite_vector(problem, ctx, "direction", r->direction);
+    bad += bad_direction + ql_check_finite(problem, ctx, "radius", r->radius) +
+           ql_check_finite(problem, ctx, "speed", r->speed) +
+           ql_check_finite(problem, ctx, "ramp_time", r->ramp_time) + ql_check_finite(problem, ctx, "yaw", r->yaw);
+    if (m->b.ramp_from_point) bad += finite_vector(problem, ctx, "ramp_from", r->ramp_from);
+    int kind = ql_check_choice(problem, ctx, "trajectory", "trajectory ", m->s.trajectory, TRAJECTORIES);
+    int heading = ql_check_choice(problem, ctx, "heading", "heading ", m->s.heading, HEADINGS);
+    bad += (kind < 0) + (heading < 0) + path_checks(m, kind, heading, bad_direction, problem, ctx);
+    return bad + ql_check_kernel(problem, ctx, m->s.kernel);                     /* Reference.build */
+}
+
+/* Trajectory.path(phi = 0)'s position, computed as path() computes it */
+static void start_point(int kind, const double *p, double *x) {
+    const double *c = p + P_CENTER, *d = p + P_DIR, phi = 0.0;
+    switch (kind) {
+    case K_PAPER:
+        x[0] = sin(phi * (0.4 * PI)) * 1.2;
+        x[1] = cos(phi * (0.2 * PI)) * 4.2;
+        x[2] = 5.0;
+        break;
+    case K_LINE:
+        for (int i = 0; i < 3; i++) x[i] = phi * p[P_SPEED] * d[i] + c[i];
+        break;
+    case K_CIRCLE: {
+        double w = p[P_SPEED] / p[P_RADIUS];
+        x[0] = cos(phi * w) * p[P_RADIUS] + c[0];
+        x[1] = sin(phi * w) * p[P_RADIUS] + c[1];
+        x[2] = c[2];
+        break;
+    }
+    default:
+        v3_copy(c, x);
+    }
+}
+
+/* ReferenceKernel's parameters: kind, heads along the tangent, ramp_time, yaw, fade, speed, radius,
+   center, the line's unit direction (else 0), the faded offset ramp_from - path(0) (else 0) */
+static void build(Model *m) {
+    const Reals *r = &m->r;
+    double *p = m->st.p;
+    int kind = ql_choice(m->s.trajectory, TRAJECTORIES), heading = ql_choice(m->s.heading, HEADINGS);
+    int tangent = !(heading == H_FIXED || (heading == H_AUTO && !has_tangent(kind, r->direction)));
+    int fade = m->b.ramp_from_point && r->ramp_time > 0.0;
+    const double head[P_CENTER] = {kind, tangent, r->ramp_time, r->yaw, fade, r->speed, r->radius};
+    memcpy(p, head, sizeof head);
+    v3_copy(r->center, p + P_CENTER);
+    double norm = v3_norm(r->direction), x0[3];
+    for (int i = 0; i < 3; i++) p[P_DIR + i] = kind == K_LINE ? r->direction[i] / norm : 0.0;
+    start_point(kind, p, x0);
+    for (int i = 0; i < 3; i++) p[P_OFFSET + i] = fade ? r->ramp_from[i] - x0[i] : 0.0;
+}
+
+static QlStatus publish(Model *m, double t) {
+    double out[REF_OUT], buf[1] = {t};
+    char repr[QL_REPR_MAX];
+    if (reference_evaluate(m->st.p, buf, out))      /* the kind was checked: a layout mismatch */
+        return ql_parameter_error(m, "trajectory", "reference.c knows no trajectory kind %s",
+                                  ql_repr(m->st.p[P_KIND], repr));
+    ql_scatter(QL_REALS(m), QL_OUTPUT, out);
+    return QL_OK;
+}
+
+/* -- the model API -------------------------------------------------------------------------------- */
+
+QlStatus model_setup(Model *m) {
+    QlStatus s = ql_validate_first(m);
+    if (s != QL_OK) return s;
+    build(m);
+    return publish(m, m->clock);
+}
+
+QlStatus model_step(Model *m, double t, double h) { return publish(m, t + h); }
+
+QlStatus model_evaluate(Model *m) { (void)m; return QL_OK; }      /* no feedthrough */
+
+QlStatus model_restored(Model *m) { (void)m; return QL_OK; }      /* everything is in st */
+
+void model_free(Model *m) { (void)m; }

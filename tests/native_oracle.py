@@ -1,0 +1,53 @@
+"""Shared by the tests of native FMUs against their Python blocks (no tests here): the block as the
+oracle, an instance in Initialization Mode, and the messages a failed FMI call logged."""
+from __future__ import annotations
+
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from components.errors import ParameterError
+from fmus.registry import make_block
+
+NUMPY_REFUSED = ("parameter 'kernel': a native FMU computes with its compiled C model only; for kernel = \"numpy\" "
+                 "build the python flavour (python -m fmus.build --flavour python)")
+
+
+def oracle(name: str, kernel: str, **parameters):
+    """The registered block `name` on `kernel` with these parameters (not initialised)."""
+    b = make_block(name)
+    b.set("kernel", kernel)
+    for k, v in parameters.items():
+        b.set(k, v)
+    return b
+
+
+def initializing(open_fmu, fmu_path, start_time: float = 0.0, **parameters):
+    """An instance of the FMU in Initialization Mode with these parameters."""
+    inst = open_fmu(fmu_path, "native")
+    inst.fmu.setupExperiment(startTime=start_time)
+    inst.set_values(parameters)
+    inst.fmu.enterInitializationMode()
+    return inst
+
+
+def fmu_error(inst, call) -> str:
+    """The message the FMU logged when `call` failed (it must fail)."""
+    inst.messages.clear()
+    with pytest.raises(FMICallException):
+        call()
+    return inst.messages[-1][1]
+
+
+def assert_refused_alike(name: str, inst, parameters: dict) -> None:
+    """The block refuses `parameters` at initialisation, and exitInitializationMode of `inst` (set up
+    with them) fails with the same message, worded as the Python adapter logged it."""
+    b = oracle(name, parameters.get("kernel", "native"), **{k: v for k, v in parameters.items() if k != "kernel"})
+    with pytest.raises(ParameterError) as e:
+        b.initialize(0.0)
+    assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
+        f"{name}.exit_initialization_mode failed: ParameterError: {e.value}"
+
+
+def assert_numpy_refused(name: str, inst) -> None:
+    assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
+        f"{name}.exit_initialization_mode failed: ParameterError: {NUMPY_REFUSED}"

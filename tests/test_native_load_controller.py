@@ -1,0 +1,292 @@
+"""The native LoadController FMU (components/native/models/load_controller.c around load.c) against the
+Python block, the oracle: outputs, the rest command, every message, the FMU state.
+
+Tolerances, per output group, relative to its scale (its largest |value| in the oracle; a group that
+is zero there must be zero here):
+- against kernel = "numpy": RTOL = 1e-12, tests/test_control_load_native.py's bound for load.c
+  against the numpy law (measured there: 2.2e-14), since the C model runs load.c;
+- against kernel = "native" (the block on the same load.c): NATIVE_RTOL = 1e-13. The two feed
+  load.c the same parameter vector except J_inv and P_pinv = P^T (P P^T)^-1, which the C model
+  computes by its own elimination (linalg.c) and the block by LAPACK: with cond(P P^T) = 5.1 and
+  cond(J_L) = 4.8 for the paper's values, each inverse is within ~cond * 6 roundings, below 1e-14
+  relative, and the law passes that relative difference on to its outputs, amplified at most by
+  q_d's derivatives (the factor RTOL's reasoning allows). Measured over 200 random states of each
+  case below: 8.8e-16 with the paper's J_L, 4.3e-15 with the tilted one (against numpy: 1.0e-14).
+  A parameter vector built wrong is far off: J_L's upper entry taken for both (not symmetrized as
+  PlantParams keeps it) by 2e-11 to 3.5e-10, a wrong P_pinv layout by O(1).
+The rest command is the numpy law's in the block for both kernels, so it is held to RTOL.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from components.control.load_block import OUTPUTS, LoadController, _names
+from components.errors import NumericalError
+from components.interface import mat, vec
+from components.manifold import expm_so3
+from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, initializing, oracle
+from test_control_load_native import RTOL, SCENARIO_GAINS, random_inputs
+
+NAME = "LoadController"
+NATIVE_RTOL = 1e-13
+N = 4
+OUT_NAMES = [v.name for v in LoadController(N).interface.of("output")]
+STEP = 1e-3
+# J_L with products of inertia, and asymmetric within params.py's 1e-9 (PlantParams keeps the symmetric part)
+TILTED_J = {"J_L[1,2]": 0.05 + 2e-10, "J_L[2,1]": 0.05, "J_L[1,3]": -0.02, "J_L[3,1]": -0.02}
+
+
+@pytest.fixture(scope="module")
+def fmu_path(tmp_path_factory):
+    from fmus.build import build_one
+    return build_one(NAME, tmp_path_factory.mktemp("native_load_controller"))
+
+
+@pytest.fixture
+def native(fmu_path, open_fmu):
+    """native(**parameters): an instance in Initialization Mode with these parameters (start time 0)."""
+    return lambda **parameters: initializing(open_fmu, fmu_path, 0.0, **parameters)
+
+
+def block(kernel: str, **parameters) -> LoadController:
+    return oracle(NAME, kernel, **parameters)
+
+
+def outputs(inst) -> dict:
+    return dict(zip(OUT_NAMES, inst.reals(OUT_NAMES)))
+
+
+def worst(got: dict, oracle: dict) -> float:
+    """max over the output groups of |got - oracle| / the group's scale in the oracle (inf: a group that
+    the oracle has zero is not zero)."""
+    out = 0.0
+    for name, shape, _, _ in OUTPUTS:
+        names = _names(name, shape, N)
+        x, y = np.array([got[k] for k in names]), np.array([oracle[k] for k in names])
+        scale, dev = np.max(np.abs(y)), np.max(np.abs(x - y))
+        out = max(out, dev / scale if scale else (0.0 if dev == 0 else np.inf))
+    return out
+
+
+def oracle_outputs(b: LoadController) -> dict:
+    return {k: b.get(k) for k in OUT_NAMES}
+
+
+# -- numbers ---------------------------------------------------------------------------------------------
+CASES = {"default": {}, "measured": {"accel_source": "measured"}, "scenario gains": SCENARIO_GAINS,
+         "tilted J_L": TILTED_J}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_outputs_equal_the_blocks_on_random_inputs(native, case):
+    """At initialisation (the start values: the load at rest on its reference), then 12 random states: each
+    after a step or, for a feedthrough block, on the get that follows setting the inputs."""
+    params = CASES[case]
+    inst = native(**params)
+    inst.fmu.exitInitializationMode()
+    oracles = {kernel: block(kernel, **params) for kernel in ("native", "numpy")}
+    for b in oracles.values():
+        b.initialize(0.0)
+    results = {"native": [], "numpy": []}
+
+    def compare():
+        got = outputs(inst)
+        for kernel, b in oracles.items():
+            results[kernel].append(worst(got, oracle_outputs(b)))
+    compare()
+    for k in range(12):
+        inputs = random_inputs(np.random.default_rng(100 + k), N)
+        inst.set_values(inputs)
+        for b in oracles.values():
+            b.writer(list(inputs))(list(inputs.values()))
+        if k % 2:
+            inst.fmu.doStep(currentCommunicationPoint=k * STEP, communicationStepSize=STEP)
+            for b in oracles.values():
+                b.step(k * STEP, STEP)
+        compare()
+    assert max(results["native"]) <= NATIVE_RTOL, results["native"]
+    assert max(results["numpy"]) <= RTOL, results["numpy"]
+    assert inst.messages == []
+
+
+def test_outputs_in_initialization_mode_are_the_initial_ones(native):
+    """Inputs set in Initialization Mode: the outputs read there, and after exitInitializationMode, are
+    the block's after initialize on those inputs."""
+    inputs = random_inputs(np.random.default_rng(5), N)
+    inst = native()
+    inst.set_values(inputs)
+    early = outputs(inst)
+    inst.fmu.exitInitializationMode()
+    assert outputs(inst) == early
+    b = block("native", **inputs)
+    b.initialize(0.0)
+    assert worst(early, oracle_outputs(b)) <= NATIVE_RTOL
+
+
+# -- the inputs' checks ------------------------------------------------------------------------------------
+def started(native, stepped: bool, seed: int = 3):
+    """The FMU and the block on the same valid inputs, initialised, and stepped once if `stepped`."""
+    inputs = random_inputs(np.random.default_rng(seed), N)
+    inst = native()
+    inst.set_values(inputs)
+    inst.fmu.exitInitializationMode()
+    b = block("native", **inputs)
+    b.initialize(0.0)
+    if stepped:
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+        b.step(0.0, STEP)
+    assert inst.messages == [] and b.drain_warnings() == []
+    return inst, b
+
+
+def python_failure(b: LoadController, inputs: dict, t: float) -> str:
+    for k, v in inputs.items():
+        b.set(k, v)
+    with pytest.raises(NumericalError) as e:
+        b.step(t, STEP)
+    return str(e.value)
+
+
+@pytest.mark.parametrize("stepped", [False, True])
+@pytest.mark.parametrize("name, value", [("load.v[2]", float("nan")), ("cable[3].omega[1]", float("inf")),
+                                         ("ref.dddOmega[3]", -float("inf")), ("load.R[2,2]", float("nan"))])
+def test_a_nan_or_inf_input_is_named_as_the_block_names_it(native, stepped, name, value):
+    inst, b = started(native, stepped)
+    t = STEP * stepped
+    expected = python_failure(b, {name: value}, t)
+    assert expected == f"LoadController: input {name} is {value}"
+    inst.set_values({name: value})
+    got = fmu_error(inst, lambda: inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP))
+    assert got == f"{NAME}.do_step(t={t!r}, h={STEP!r}) failed: NumericalError: {expected}"
+
+
+def test_a_nan_input_at_initialisation_fails_it(native):
+    inst = native()
+    inst.set_values({"load.x[2]": float("nan")})
+    b = block("native", **{"load.x[2]": float("nan")})
+    with pytest.raises(NumericalError) as e:
+        b.initialize(0.0)
+    got = fmu_error(inst, inst.fmu.exitInitializationMode)
+    assert got == f"{NAME}.exit_initialization_mode failed: NumericalError: {e.value}"
+
+
+OFF_MANIFOLD = [
+    dict(zip(vec("cable[2].q"), [0.0, 0.0, -1.01])),
+    {"load.R[1,2]": 0.01},
+    {"ref.R[3,3]": 0.0},
+    {"ref.R[3,3]": 0.0, **dict(zip(mat("load.R"), np.diag([-1.0, 1.0, 1.0]).ravel()))},   # a reflection, first
+    dict.fromkeys(vec("cable[4].q"), 0.0),
+    dict(zip(mat("load.R"), (expm_so3(np.array([0.1, 0.2, -0.3])) * np.sqrt(1.0 + 1.5e-6)).ravel())),
+]
+
+
+@pytest.mark.parametrize("inputs", OFF_MANIFOLD, ids=range(len(OFF_MANIFOLD)))
+def test_an_input_off_its_manifold_is_the_rest_command_then_an_error(native, inputs):
+    """In the first step: the rest command and the block's warning, once; after it: the block's error."""
+    inst, b = started(native, stepped=False)
+    for k, v in inputs.items():
+        b.set(k, v)
+    b.step(0.0, STEP)
+    warnings = b.drain_warnings()
+    inst.set_values(inputs)
+    inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    assert inst.messages == [(1, w) for w in warnings] and len(warnings) == 1
+    assert worst(outputs(inst), oracle_outputs(b)) <= RTOL
+    inst, b = started(native, stepped=True)
+    expected = python_failure(b, inputs, STEP)
+    inst.set_values(inputs)
+    got = fmu_error(inst, lambda: inst.fmu.doStep(currentCommunicationPoint=STEP, communicationStepSize=STEP))
+    assert got == f"{NAME}.do_step(t={STEP!r}, h={STEP!r}) failed: NumericalError: {expected}"
+
+
+def test_connectors_at_zero_give_the_rest_command_and_the_warning_at_initialisation(native):
+    """FMPy's SSP runner starts every connector at 0.0: load.R, ref.R and the cables are then no rotations
+    and no unit vectors. The warning comes once (initialisation and the first step), the outputs are the
+    rest command, equal to the block's."""
+    zeros = dict.fromkeys((v.name for v in LoadController(N).interface.of("input")), 0.0)
+    inst = native()
+    inst.set_values(zeros)
+    inst.fmu.exitInitializationMode()
+    b = block("native", **zeros)
+    b.initialize(0.0)
+    warnings = b.drain_warnings()
+    assert len(warnings) == 1 and inst.messages == [(1, warnings[0])]
+    assert warnings[0].startswith("LoadController: load.R is not a rotation (max |R^T R - I| = 1, det = 0)")
+    assert worst(outputs(inst), oracle_outputs(b)) <= RTOL
+    inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    b.step(0.0, STEP)
+    assert len(inst.messages) == 1 and b.drain_warnings() == []
+    assert worst(outputs(inst), oracle_outputs(b)) <= RTOL
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
+def test_outputs_that_overflow_are_named_as_the_block_names_them(native):
+    inst, b = started(native, stepped=True)
+    expected = python_failure(b, {"load.x[1]": 1e150}, STEP)
+    assert expected == "LoadController: ctrl.u is not finite"
+    inst.set_values({"load.x[1]": 1e150})
+    got = fmu_error(inst, lambda: inst.fmu.doStep(currentCommunicationPoint=STEP, communicationStepSize=STEP))
+    assert got == f"{NAME}.do_step(t={STEP!r}, h={STEP!r}) failed: NumericalError: {expected}"
+
+
+# -- parameters ------------------------------------------------------------------------------------------
+NAN, INF = float("nan"), float("inf")
+BAD_PARAMETERS = [
+    dict(m_L=NAN), dict(m_L=-1.0), dict(g=-1e-300), dict(L=0.0), dict(m_Q=INF), {"J_L[2,3]": NAN},
+    {"J_L[1,2]": 0.1}, {"J_L[1,1]": -1.0}, {"attach[2].r[3]": INF},
+    {f"attach[{j}].r[{i}]": 0.0 for j in range(1, N + 1) for i in (1, 2)},       # all on the z axis: rank 3
+    dict(k_q=0.0), dict(k_omega=NAN), dict(k_x=-INF), dict(accel_source="Model"), dict(accel_source="it's"),
+    dict(accel_source="a\"b'c\t\u00e9\u00a0"), dict(kernel="fortran"), dict(kernel=""),
+    dict(m_L=NAN, k_q=0.0, kernel="fortran"), dict(m_Q=-1.0, **{"J_L[3,3]": NAN}),
+]
+
+
+@pytest.mark.parametrize("params", BAD_PARAMETERS, ids=range(len(BAD_PARAMETERS)))
+def test_a_bad_parameter_fails_initialisation_with_the_blocks_message(native, params):
+    assert_refused_alike(NAME, native(**params), params)
+
+
+def test_the_numpy_kernel_is_refused_with_the_way_to_it(native):
+    assert_numpy_refused(NAME, native(kernel="numpy"))
+
+
+# -- state -----------------------------------------------------------------------------------------------
+def test_a_restored_state_reruns_exactly(native, fmu_path, open_fmu):
+    """The outputs of 5 steps after a saved state, rerun from it in the same instance and in a second one
+    that deserialized it, are the same bytes. The state saved before the first step keeps the block's
+    leniency: an input off its manifold is the rest command there (with the warning), an error after it."""
+    inst, _ = started(native, stepped=False)
+    before_first = inst.fmu.getFMUstate()
+    steps = [random_inputs(np.random.default_rng(200 + k), N) for k in range(5)]
+
+    def run(target):
+        got = []
+        for k, inputs in enumerate(steps):
+            target.set_values(inputs)
+            target.fmu.doStep(currentCommunicationPoint=k * STEP, communicationStepSize=STEP)
+            got.append(target.reals(OUT_NAMES))
+        return got
+
+    def off_manifold_step(t):
+        inst.set_values({"cable[1].q[3]": 0.0})
+        inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP)
+    first = run(inst)
+    after = inst.fmu.getFMUstate()
+    assert "cable[1].q is not a unit vector" in fmu_error(inst, lambda: off_manifold_step(5 * STEP))
+    inst.fmu.setFMUstate(before_first)
+    assert run(inst) == first
+    inst.fmu.setFMUstate(after)
+    assert "cable[1].q is not a unit vector" in fmu_error(inst, lambda: off_manifold_step(5 * STEP))
+    inst.fmu.setFMUstate(before_first)
+    inst.messages.clear()
+    off_manifold_step(0.0)
+    (status, text), = inst.messages                # a warning, and the step is the rest command's
+    assert status == 1 and text.startswith("LoadController: cable[1].q is not a unit vector (norm ")
+    assert "before the first step completed" in text
+    serialized = inst.fmu.serializeFMUstate(before_first)
+    for state in (before_first, after):
+        inst.fmu.freeFMUstate(state)
+    twin = open_fmu(fmu_path, "twin")       # fmpy's logger proxy: the messages go to the last instance from now on
+    twin.fmu.setFMUstate(twin.fmu.deSerializeFMUstate(serialized))
+    assert run(twin) == first

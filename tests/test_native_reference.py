@@ -1,0 +1,163 @@
+"""The native Reference FMU (components/native/models/reference.c around reference.c) against the Python
+block, the oracle: the published trajectory, every parameter message, the FMU state.
+
+Against kernel = "native" the outputs are the same bits: the C model builds reference.c's parameters
+with the operations ReferenceKernel does them in (the line's direction divided by its norm, the
+smooth start's offset ramp_from - path(0) from path()'s own expressions at phi = 0), and numpy's
+norm of a 3-vector sums d.d in the order C does (equal on 1e5 random vectors of 1e-5 to 1e5).
+Against kernel = "numpy" (Trajectory.evaluate): tests/test_reference.py's bound, TOL units of
+rounding times each output's scale, for the same reason as there (libm, summation order).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from components.control.reference import Reference
+from components.errors import ParameterError
+from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, initializing, oracle
+from test_reference import GROUPS, TOL, U, random_trajectory, scales
+
+NAME = "Reference"
+OUT_NAMES = [v.name for v in Reference.interface.of("output")]
+
+
+@pytest.fixture(scope="module")
+def fmu_path(tmp_path_factory):
+    from fmus.build import build_one
+    return build_one(NAME, tmp_path_factory.mktemp("native_reference"))
+
+
+@pytest.fixture
+def native(fmu_path, open_fmu):
+    """native(start_time, **parameters): an instance in Initialization Mode with these parameters."""
+    return lambda start_time=0.0, **parameters: initializing(open_fmu, fmu_path, start_time, **parameters)
+
+
+def block(kernel: str, **parameters) -> Reference:
+    return oracle(NAME, kernel, **parameters)
+
+
+def grouped(values: list[float]) -> np.ndarray:
+    """The outputs as test_reference's GROUPS (R padded to 9 like the others)."""
+    at, out = dict(zip(OUT_NAMES, values)), []
+    for _, names in GROUPS:
+        out.append([at[x] for x in names] + [0.0] * (9 - len(names)))
+    return np.array(out)
+
+
+def schedule(rng, ramp_time: float) -> list[tuple[float, float]]:
+    """(t, h) of 30 steps from t = -0.5 across the smooth start and 10 s beyond, with uneven step sizes."""
+    times = np.concatenate([[-0.5, 0.0, ramp_time], np.sort(rng.uniform(-0.5, ramp_time + 10.0, 27))])
+    times = np.unique(times)
+    return [(float(t), float(t1 - t)) for t, t1 in zip(times, times[1:])]
+
+
+@pytest.mark.parametrize("seed", range(0, 120, 10))
+def test_published_trajectories_equal_the_blocks(native, seed):
+    """Seeds seed .. seed + 9 of random trajectories (every kind and heading, smooth starts from a point or
+    not), published at the start time and after each of ~30 steps: the same bits as kernel = "native",
+    within TOL U of each output's scale of kernel = "numpy". A refused trajectory is refused alike."""
+    worst = 0.0
+    for s in range(seed, seed + 10):
+        rng = np.random.default_rng(s)
+        params = random_trajectory(rng)
+        steps = schedule(rng, params["ramp_time"])
+        t0 = steps[0][0]
+        inst = native(t0, **params)
+        oracles = {kernel: block(kernel, **params) for kernel in ("native", "numpy")}
+        try:
+            for b in oracles.values():
+                b.initialize(t0)
+        except ParameterError as e:
+            assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
+                f"{NAME}.exit_initialization_mode failed: ParameterError: {e}"
+            continue
+        inst.fmu.exitInitializationMode()
+        got, ref = [inst.reals(OUT_NAMES)], {k: [[b.get(x) for x in OUT_NAMES]] for k, b in oracles.items()}
+        for t, h in steps:
+            inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            got.append(inst.reals(OUT_NAMES))
+            for k, b in oracles.items():
+                b.step(t, h)
+                ref[k].append([b.get(x) for x in OUT_NAMES])
+        assert got == ref["native"], s
+        g = np.array([grouped(v) for v in got])
+        r = np.array([grouped(v) for v in ref["numpy"]])
+        worst = max(worst, float(np.max(np.max(np.abs(g - r), axis=(0, 2)) / scales(params, r) / U)))
+        assert inst.messages == []
+    assert worst <= TOL, worst
+
+
+def test_outputs_in_initialization_mode_are_those_at_the_start_time(native):
+    params = {"trajectory": "circle", "radius": 2.0, "speed": -1.5, "ramp_time": 1.0, "ramp_from_point": True,
+              "ramp_from[1]": 0.3, "ramp_from[2]": -0.2, "ramp_from[3]": 1.0, "yaw": 0.4}
+    inst = native(0.25, **params)
+    early = inst.reals(OUT_NAMES)
+    inst.fmu.exitInitializationMode()
+    assert inst.reals(OUT_NAMES) == early
+    b = block("native", **params)
+    b.initialize(0.25)
+    assert early == [b.get(x) for x in OUT_NAMES]
+    assert early[:3] != [0.3, -0.2, 1.0]       # 0.25 s into the smooth start: on its way from ramp_from
+
+
+# -- parameters ------------------------------------------------------------------------------------------
+NAN, INF = float("nan"), float("inf")
+BAD_PARAMETERS = [
+    dict(trajectory="spiral"), dict(trajectory="it's"), dict(trajectory="Circle\t\u00e9\u2028"), dict(heading="north"),
+    dict(trajectory="circle", radius=0.0), dict(trajectory="circle", radius=-1e-9), dict(ramp_time=-1.0),
+    dict(ramp_time=NAN), {"center[2]": INF}, {"direction[3]": NAN}, dict(radius=NAN), dict(speed=-INF), dict(yaw=NAN),
+    {"trajectory": "line", "direction[1]": 0.0},
+    dict(trajectory="hover", heading="tangent"),
+    {"trajectory": "line", "direction[1]": 0.0, "direction[3]": 2.0, "heading": "tangent"},
+    {"trajectory": "line", "direction[1]": 1e-10, "direction[2]": -0.0, "direction[3]": 1.0, "heading": "tangent"},
+    {"ramp_from_point": True, "ramp_from[3]": NAN},
+    dict(kernel="fortran"), dict(kernel=""),
+    dict(speed=NAN, yaw=INF, trajectory="x"), dict(trajectory="x", kernel="fortran"),
+    {"trajectory": "line", "direction[1]": 0.0, "direction[2]": 0.0, "direction[3]": 0.0, "heading": "tangent"},
+]
+
+
+@pytest.mark.parametrize("params", BAD_PARAMETERS, ids=range(len(BAD_PARAMETERS)))
+def test_a_bad_parameter_fails_initialisation_with_the_blocks_message(native, params):
+    assert_refused_alike(NAME, native(**params), params)
+
+
+def test_a_ramp_from_point_not_asked_for_is_not_checked(native):
+    inst = native(**{"ramp_from_point": False, "ramp_from[3]": NAN, "ramp_time": 1.0})
+    inst.fmu.exitInitializationMode()
+    b = block("native", **{"ramp_from[3]": NAN, "ramp_time": 1.0})
+    b.initialize(0.0)
+    assert inst.reals(OUT_NAMES) == [b.get(x) for x in OUT_NAMES]
+
+
+def test_the_numpy_kernel_is_refused_with_the_way_to_it(native):
+    assert_numpy_refused(NAME, native(kernel="numpy"))
+
+
+# -- state -----------------------------------------------------------------------------------------------
+def test_a_restored_state_reruns_exactly(native, fmu_path, open_fmu):
+    """Steps after a saved state, rerun from it in the same instance and in a second one that deserialized
+    it: the same bytes, the clock included (each step publishes at t + h)."""
+    inst = native(0.0, trajectory="paper", ramp_time=2.0, **{"ramp_from_point": True, "ramp_from[2]": 1.0})
+    inst.fmu.exitInitializationMode()
+    for k in range(3):
+        inst.fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
+    saved = inst.fmu.getFMUstate()
+
+    def run(target):
+        out = []
+        for k in range(3, 8):
+            target.fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
+            out.append(target.reals(OUT_NAMES))
+        return out
+    first = run(inst)
+    inst.fmu.setFMUstate(saved)
+    assert run(inst) == first
+    serialized = inst.fmu.serializeFMUstate(saved)
+    inst.fmu.freeFMUstate(saved)
+    twin = open_fmu(fmu_path, "twin")
+    twin.fmu.setFMUstate(twin.fmu.deSerializeFMUstate(serialized))
+    assert run(twin) == first
+    assert len({tuple(x) for x in first}) == 5          # the trajectory moved
