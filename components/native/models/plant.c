@@ -1,0 +1,540 @@
+/* The elastic Plant as a complete C model: what components/plant/block.py's ElasticPlant
+   (formulation 'cartesian') does at run time, with its messages. The kernel components/native/plant.c
+   steps and publishes; this file builds the kernel's buffers from the parameters (what
+   CartesianIntegrator.__init__ and native_kernel.PlantKernel compute in numpy), sets the initial
+   state from the init.* parameters (state.py to_bodies, CartesianIntegrator.load) and keeps the
+   block's checks: parameters, inputs, a non-finite state, manifold drift, compression. */
+#include "model.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "plant_params.h"
+#include "py_text.h"
+#include "vec3.h"
+
+/* components/native/plant.c */
+int plant_sizes(double *sizes);
+int plant_step(const double *prm, const double *u, double *s, double *work);
+int plant_publish(const double *prm, const double *u, const double *s, double *work, double *out);
+enum { PLANT_OK, PLANT_BAD_PARAMS, PLANT_SINGULAR, PLANT_BAD_INPUT, PLANT_NOT_FINITE };
+
+#define N QL_N
+#define MIN_SUBSTEP 1e-6       /* block.py */
+#define MANIFOLD_TOL 1e-6      /* manifold.py */
+#define ORTHO_TOL 1e-9         /* state.py */
+#define UNIT_TOL 1e-9
+#define OMEGA_H2 1.0           /* cartesian.py OMEGA_H, DAMPER_H */
+#define OMEGA_H4 0.5
+#define DAMPER_H 0.5
+#define N_OUT (PLANT_OUT_SIZE - 2)
+
+/* the kernel's constants (native_kernel.py prm), in order */
+enum { P_N, P_ORDER, P_M_L, P_M_Q, P_K, P_C, P_L, P_G, P_TENSION_ONLY, P_W1, P_W2, P_HEAD };
+/* the state buffer (cartesian.py state_views) */
+#define S_X_L 0
+#define S_V_L 3
+#define S_X_Q 6
+#define S_V_Q (6 + 3 * N)
+#define S_R (6 + 6 * N)
+#define S_PI (6 + 6 * N + 9 * (N + 1))
+/* the kernel's outputs (block.py _out_names) */
+#define O_LOAD_R 6
+#define O_CABLE(j) (24 + 9 * (j))
+#define O_QUAD(j) (24 + 9 * N + 18 * (j))
+
+/* What set-up derives from valid parameters. */
+typedef struct {
+    double k, c;                 /* cable.k, cable.c, or from cable.eps */
+    double J_L[3][3], J_Q[3][3]; /* symmetrised */
+    double I_L[3], V_L[3][3], I_Q[3], V_Q[3][3];
+    int order;
+    double h_stable;
+} Built;
+
+static int report(QlProblemFn problem, void *ctx, const char *name, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+static int report(QlProblemFn problem, void *ctx, const char *name, const char *fmt, ...) {
+    char text[QL_MESSAGE_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    problem(ctx, name, text);
+    return 1;
+}
+
+/* Block.param_vector over base[i] (cols 3, rows 1) or base[i,k] (3 x 3): one problem per value */
+static int finite_values(QlProblemFn problem, void *ctx, const char *base, const double *x, int rows) {
+    int bad = 0;
+    char name[128];
+    for (int i = 0; i < 3 * rows; i++) {
+        if (rows == 1) snprintf(name, sizeof name, "%s[%d]", base, i + 1);
+        else snprintf(name, sizeof name, "%s[%d,%d]", base, i / 3 + 1, i % 3 + 1);
+        bad += ql_check_finite(problem, ctx, name, x[i]);
+    }
+    return bad;
+}
+
+/* finite_values of base = fmt % j, j = 1..N, over a [N][...] array of 3 * rows values each */
+static int finite_each(QlProblemFn problem, void *ctx, const char *fmt, const double *x, int rows) {
+    int bad = 0;
+    char base[64];
+    for (int j = 0; j < N; j++) {
+        snprintf(base, sizeof base, fmt, j + 1);
+        bad += finite_values(problem, ctx, base, x + 3 * rows * j, rows);
+    }
+    return bad;
+}
+
+/* -- parameters (block.py params, _cable_from_eps; params.py PlantParams.validate) ----------------- */
+
+/* k and c from cable.eps, kbar, cbar when eps > 0; the number of problems (k, c then unknown) */
+static int cable_constants(const Model *m, QlProblemFn problem, void *ctx, double *k, double *c) {
+    double eps = m->r.cable_eps, kbar = m->r.cable_kbar, cbar = m->r.cable_cbar;
+    char b[QL_REPR_MAX];
+    *k = m->r.cable_k;
+    *c = m->r.cable_c;
+    if (!(isfinite(eps) && eps >= 0))
+        return report(problem, ctx, "cable.eps", "must be >= 0 (0: use cable.k and cable.c), got %s", ql_repr(eps, b));
+    if (eps == 0) return 0;
+    int bad = 0;
+    if (!(isfinite(kbar) && kbar > 0))
+        bad += report(problem, ctx, "cable.kbar", "must be a positive finite number, got %s", ql_repr(kbar, b));
+    if (!(isfinite(cbar) && cbar >= 0))
+        bad += report(problem, ctx, "cable.cbar", "must be >= 0 (0: critical damping 2 sqrt(kbar m_Q)), got %s",
+                      ql_repr(cbar, b));
+    if (bad) return bad;
+    if (cbar == 0) cbar = 2.0 * sqrt(kbar * m->r.m_Q);
+    *k = kbar / pow(eps, 2.0);
+    *c = cbar / eps;
+    return 0;
+}
+
+static int check_plant(const Model *m, QlProblemFn problem, void *ctx, Built *out) {
+    const double scalars[4] = {m->r.m_L, m->r.m_Q, m->r.L, m->r.g};
+    static const char *const names[4] = {"m_L", "m_Q", "L", "g"};
+    int cable_bad = cable_constants(m, problem, ctx, &out->k, &out->c);
+    int r_bad = finite_each(problem, ctx, "attach[%d].r", &m->r.attach_r[0][0], 1);
+    int bad = cable_bad + r_bad, finite[4];
+    for (int i = 0; i < 4; i++) {
+        finite[i] = !ql_check_finite(problem, ctx, names[i], scalars[i]);
+        bad += !finite[i];
+    }
+    int J_L_bad = finite_values(problem, ctx, "J_L", &m->r.J_L[0][0], 3);
+    int J_Q_bad = finite_values(problem, ctx, "J_Q", &m->r.J_Q[0][0], 3);
+    bad += J_L_bad + J_Q_bad;
+    for (int i = 0; i < 4; i++)
+        if (finite[i]) bad += ql_check_positive(problem, ctx, names[i], scalars[i], i == 3);
+    if (!cable_bad) {
+        bad += ql_check_positive(problem, ctx, "cable.k", out->k, 0);
+        bad += ql_check_positive(problem, ctx, "cable.c", out->c, 1);
+    }
+    if (!J_L_bad) bad += ql_check_inertia(problem, ctx, "J_L", (const double (*)[3])m->r.J_L);
+    if (!J_Q_bad) bad += ql_check_inertia(problem, ctx, "J_Q", (const double (*)[3])m->r.J_Q);
+    if (!r_bad) bad += ql_check_attachments(problem, ctx, N, m->r.attach_r);
+    return bad;
+}
+
+/* the kernel parameter (native.check_kernel), integrator.order and integrator.max_step (block.py) */
+static int check_integrator(const Model *m, QlProblemFn problem, void *ctx) {
+    char b[QL_REPR_MAX];
+    int bad = ql_check_kernel(problem, ctx, m->s.kernel);
+    int order = m->i.integrator_order;
+    if (order != 0 && order != 2 && order != 4)
+        bad += report(problem, ctx, "integrator.order", "must be 0 (automatic), 2 or 4, got %d", order);
+    double h = m->r.integrator_max_step;
+    if (!(h >= MIN_SUBSTEP && isfinite(h)))
+        bad += report(problem, ctx, "integrator.max_step", "must be a finite number of seconds >= 1e-06, got %s",
+                      ql_repr(h, b));
+    return bad;
+}
+
+/* numpy's pairwise summation (np.sum of a contiguous array), so that its rounding is the same */
+static double pairwise_sum(const double *a, int n) {
+    if (n < 8) {
+        double s = 0.0;
+        for (int i = 0; i < n; i++) s += a[i];
+        return s;
+    }
+    if (n <= 128) {
+        double r[8];
+        int i;
+        for (i = 0; i < 8; i++) r[i] = a[i];
+        for (; i < n - n % 8; i += 8)
+            for (int k = 0; k < 8; k++) r[k] += a[i + k];
+        double s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; i++) s += a[i];
+        return s;
+    }
+    int half = n / 2;
+    half -= half % 8;
+    return pairwise_sum(a, half) + pairwise_sum(a + half, n - half);
+}
+
+static double py_min(double a, double b) { return b < a ? b : a; }
+
+/* Principal axes, order and stable sub-step as CartesianIntegrator.__init__ computes them. */
+static void build(const Model *m, Built *b) {
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) {
+            b->J_L[i][k] = 0.5 * (m->r.J_L[i][k] + m->r.J_L[k][i]);
+            b->J_Q[i][k] = 0.5 * (m->r.J_Q[i][k] + m->r.J_Q[k][i]);
+        }
+    ql_principal((const double (*)[3])b->J_L, b->I_L, b->V_L);
+    ql_principal((const double (*)[3])b->J_Q, b->I_Q, b->V_Q);
+    double r2[3 * N];
+    for (int i = 0; i < 3 * N; i++) r2[i] = (&m->r.attach_r[0][0])[i] * (&m->r.attach_r[0][0])[i];
+    /* params.py inverse_mass_bound */
+    double lam = (1.0 / m->r.m_Q + (double)N / m->r.m_L) + pairwise_sum(r2, 3 * N) / b->I_L[0];
+    double omega_max = sqrt(b->k * lam), damp_max = b->c * lam;
+    double h4 = damp_max == 0 ? OMEGA_H4 / omega_max : py_min(OMEGA_H4 / omega_max, DAMPER_H / damp_max);
+    b->order = m->i.integrator_order;
+    if (b->order == 0) b->order = h4 >= py_min(m->r.integrator_max_step, OMEGA_H4 / omega_max) ? 4 : 2;
+    b->h_stable = b->order == 4 ? h4 : OMEGA_H2 / omega_max;
+}
+
+static int check_stability(const Model *m, QlProblemFn problem, void *ctx, const Built *b) {
+    if (b->h_stable >= MIN_SUBSTEP) return 0;
+    char k[QL_REPR_MAX], c[QL_REPR_MAX], mQ[QL_REPR_MAX], mL[QL_REPR_MAX], h[QL_REPR_MAX];
+    return report(problem, ctx, "cable.k", "%s N/m (with cable.c = %s N s/m, m_Q = %s kg, m_L = %s kg, J_L and "
+                  "attach[j].r) needs internal steps of %s s to stay stable, below the smallest allowed, 1e-06 s: "
+                  "lower cable.k (or raise the masses), or use PlantReduced for inextensible cables",
+                  ql_g(b->k, 6, k), ql_g(b->c, 6, c), ql_g(m->r.m_Q, 6, mQ), ql_g(m->r.m_L, 6, mL),
+                  ql_g(b->h_stable, 3, h));
+}
+
+/* -- the initial state (block.py initial_state, state.py CoordState.validate) ---------------------- */
+
+static double orthonormality_error(const double R[][3]) {
+    double err = 0.0;
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+            double s = R[0][a] * R[0][b] + R[1][a] * R[1][b] + R[2][a] * R[2][b];
+            err = fmax(err, fabs(s - (a == b)));
+        }
+    return err;
+}
+
+static double det3(const double R[][3]) {
+    return R[0][0] * (R[1][1] * R[2][2] - R[1][2] * R[2][1]) - R[0][1] * (R[1][0] * R[2][2] - R[1][2] * R[2][0])
+         + R[0][2] * (R[1][0] * R[2][1] - R[1][1] * R[2][0]);
+}
+
+static int check_rotation(QlProblemFn problem, void *ctx, const char *name, const double R[][3]) {
+    for (int i = 0; i < 9; i++)
+        if (!isfinite(R[i / 3][i % 3])) return 0;   /* reported as not finite */
+    if (orthonormality_error(R) <= ORTHO_TOL && det3(R) > 0) return 0;
+    return report(problem, ctx, name, "must be a rotation matrix (R^T R = I to 1e-09, det = +1)");
+}
+
+static int check_cable_start(QlProblemFn problem, void *ctx, int j, const double q[3], double l) {
+    char name[64], b[QL_REPR_MAX];
+    int bad = 0;
+    double nq = sqrt(v3_dot(q, q));
+    if (fabs(nq - 1.0) > UNIT_TOL) {
+        snprintf(name, sizeof name, "init.cable[%d].q", j + 1);
+        bad += report(problem, ctx, name, "must be a unit vector (|q| = 1 to 1e-09), |q| = %s", ql_repr(nq, b));
+    }
+    if (l <= 0) {
+        snprintf(name, sizeof name, "init.cable[%d].l", j + 1);
+        bad += report(problem, ctx, name, "must be > 0, got %s", ql_repr(l, b));
+    }
+    return bad;
+}
+
+static int check_initial(const Model *m, QlProblemFn problem, void *ctx) {
+    const Reals *r = &m->r;
+    char name[64];
+    int bad = 0;
+    for (int j = 0; j < N; j++) {
+        snprintf(name, sizeof name, "init.cable[%d].l", j + 1);
+        bad += ql_check_finite(problem, ctx, name, r->init_cable_l[j]);
+    }
+    for (int j = 0; j < N; j++) {
+        snprintf(name, sizeof name, "init.cable[%d].dl", j + 1);
+        bad += ql_check_finite(problem, ctx, name, r->init_cable_dl[j]);
+    }
+    bad += finite_values(problem, ctx, "init.load.x", r->init_load_x, 1);
+    bad += finite_values(problem, ctx, "init.load.v", r->init_load_v, 1);
+    bad += finite_values(problem, ctx, "init.load.R", &r->init_load_R[0][0], 3);
+    bad += finite_values(problem, ctx, "init.load.Omega", r->init_load_Omega, 1);
+    bad += finite_each(problem, ctx, "init.cable[%d].q", &r->init_cable_q[0][0], 1);
+    bad += finite_each(problem, ctx, "init.cable[%d].omega", &r->init_cable_omega[0][0], 1);
+    bad += finite_each(problem, ctx, "init.quad[%d].R", &r->init_quad_R[0][0][0], 3);
+    bad += finite_each(problem, ctx, "init.quad[%d].Omega", &r->init_quad_Omega[0][0], 1);
+    bad += check_rotation(problem, ctx, "init.load.R", (const double (*)[3])r->init_load_R);
+    for (int j = 0; j < N; j++) {
+        snprintf(name, sizeof name, "init.quad[%d].R", j + 1);
+        bad += check_rotation(problem, ctx, name, r->init_quad_R[j]);
+        if (isfinite(r->init_cable_l[j]) && isfinite(v3_dot(r->init_cable_q[j], r->init_cable_q[j])))
+            bad += check_cable_start(problem, ctx, j, r->init_cable_q[j], r->init_cable_l[j]);
+    }
+    return bad;
+}
+
+/* Every check in the order the block makes them; `b` filled when the parameters are valid. */
+static int validate(const Model *m, QlProblemFn problem, void *ctx, Built *b) {
+    int bad = check_plant(m, problem, ctx, b);
+    bad += check_integrator(m, problem, ctx);
+    if (!bad) {
+        build(m, b);
+        bad += check_stability(m, problem, ctx, b);
+    }
+    return bad + check_initial(m, problem, ctx);
+}
+
+int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
+    Built b;
+    return validate(m, problem, ctx, &b);
+}
+
+/* -- set-up ------------------------------------------------------------------------------------ */
+
+typedef struct {
+    int count;
+    char name[128];
+    char text[QL_MESSAGE_MAX];
+} First;
+
+static void keep_first(void *ctx, const char *name, const char *text) {
+    First *f = ctx;
+    if (f->count++) return;
+    snprintf(f->name, sizeof f->name, "%s", name);
+    snprintf(f->text, sizeof f->text, "%s", text);
+}
+
+/* native_kernel.PlantKernel's prm */
+static void pack_constants(const Model *m, const Built *b, double *prm) {
+    static const double e3[3] = {0.0, 0.0, 1.0};
+    const double CBRT2 = pow(2.0, 1.0 / 3.0);
+    double head[P_HEAD] = {N, b->order, m->r.m_L, m->r.m_Q, b->k, b->c, m->r.L, m->r.g, m->b.cable_tension_only != 0,
+                           1.0 / (2.0 - CBRT2), -CBRT2 / (2.0 - CBRT2)};
+    double *a = prm;
+    for (int i = 0; i < P_HEAD; i++) *a++ = head[i];
+    for (int i = 0; i < 3; i++) *a++ = b->I_L[i];
+    for (int j = 0; j < N; j++)
+        for (int i = 0; i < 3; i++) *a++ = b->I_Q[i];
+    memcpy(a, b->V_L, sizeof b->V_L); a += 9;
+    memcpy(a, b->V_Q, sizeof b->V_Q); a += 9;
+    for (int j = 0; j < N; j++, a += 3) m3t_vec(&b->V_L[0][0], m->r.attach_r[j], a);   /* r @ V_L */
+    m3t_vec(&b->V_Q[0][0], e3, a); a += 3;
+    for (int i = 0; i < 3; i++) *a++ = -m->r.g * e3[i];
+    memcpy(a, m->r.attach_r, sizeof m->r.attach_r); a += 3 * N;
+    memcpy(a, b->J_L, sizeof b->J_L); a += 9;
+    memcpy(a, b->J_Q, sizeof b->J_Q);
+}
+
+/* state.py to_bodies of the init.* coordinates, then CartesianIntegrator.load */
+static void load_initial(const Model *m, const Built *b, double *s) {
+    const Reals *r = &m->r;
+    const double *R_L = &r->init_load_R[0][0];
+    v3_copy(r->init_load_x, s + S_X_L);
+    v3_copy(r->init_load_v, s + S_V_L);
+    for (int j = 0; j < N; j++) {
+        const double *q = r->init_cable_q[j], *w = r->init_cable_omega[j];
+        double Rr[3], Oxr[3], ROxr[3], om[3], dq[3], l = r->init_cable_l[j], dl = r->init_cable_dl[j];
+        m3_vec(R_L, r->attach_r[j], Rr);
+        v3_cross(r->init_load_Omega, r->attach_r[j], Oxr);
+        m3_vec(R_L, Oxr, ROxr);
+        double qw = v3_dot(q, w);
+        for (int i = 0; i < 3; i++) om[i] = w[i] - qw * q[i];     /* manifold.py tangent_part */
+        v3_cross(om, q, dq);
+        for (int i = 0; i < 3; i++) {
+            s[S_X_Q + 3 * j + i] = (r->init_load_x[i] + Rr[i]) - l * q[i];
+            s[S_V_Q + 3 * j + i] = ((r->init_load_v[i] + ROxr[i]) - dl * q[i]) - l * dq[i];
+        }
+    }
+    double Om[3];
+    m3_mul(R_L, &b->V_L[0][0], s + S_R);
+    m3t_vec(&b->V_L[0][0], r->init_load_Omega, Om);
+    for (int i = 0; i < 3; i++) s[S_PI + i] = b->I_L[i] * Om[i];
+    for (int j = 0; j < N; j++) {
+        m3_mul(&r->init_quad_R[j][0][0], &b->V_Q[0][0], s + S_R + 9 * (j + 1));
+        m3t_vec(&b->V_Q[0][0], r->init_quad_Omega[j], Om);
+        for (int i = 0; i < 3; i++) s[S_PI + 3 * (j + 1) + i] = b->I_Q[i] * Om[i];
+    }
+}
+
+static QlStatus check_kernel_sizes(Model *m) {
+    double sizes[5] = {N, 0, 0, 0, 0};
+    if (plant_sizes(sizes) == PLANT_OK && sizes[1] == PLANT_PRM_SIZE && sizes[2] == PLANT_STATE_SIZE
+        && sizes[3] == PLANT_WORK_SIZE && sizes[4] == PLANT_OUT_SIZE)
+        return QL_OK;
+    return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c and models/plant.h disagree on the buffer sizes");
+}
+
+/* -- publishing (block.py publish_native, check_finite, check_manifold, note_compression) ---------- */
+
+#define SLOT(field) ((int)(offsetof(Reals, field) / sizeof(double)))
+
+static int slots(int *slot, int at, int first, int count) {
+    for (int i = 0; i < count; i++) slot[at + i] = first + i;
+    return at + count;
+}
+
+/* Reals slot of each kernel output (the kernel's order is block.py _out_names) */
+static void output_slots(int slot[N_OUT]) {
+    int at = slots(slot, 0, SLOT(load_x), 3);
+    at = slots(slot, at, SLOT(load_v), 3);
+    at = slots(slot, at, SLOT(load_R), 9);
+    at = slots(slot, at, SLOT(load_Omega), 3);
+    at = slots(slot, at, SLOT(load_a), 3);
+    at = slots(slot, at, SLOT(load_dOmega), 3);
+    for (int j = 0; j < N; j++) {
+        at = slots(slot, at, SLOT(cable_q) + 3 * j, 3);
+        at = slots(slot, at, SLOT(cable_omega) + 3 * j, 3);
+        at = slots(slot, at, SLOT(cable_l) + j, 1);
+        at = slots(slot, at, SLOT(cable_dl) + j, 1);
+        at = slots(slot, at, SLOT(cable_tension) + j, 1);
+    }
+    for (int j = 0; j < N; j++) {
+        at = slots(slot, at, SLOT(quad_x) + 3 * j, 3);
+        at = slots(slot, at, SLOT(quad_v) + 3 * j, 3);
+        at = slots(slot, at, SLOT(quad_R) + 9 * j, 9);
+        at = slots(slot, at, SLOT(quad_Omega) + 3 * j, 3);
+    }
+    at = slots(slot, at, SLOT(energy_kinetic), 1);
+    slots(slot, at, SLOT(energy_potential), 1);
+}
+
+/* the names of the first 4 non-finite outputs, ", "-joined, "..." after them if there are more */
+static QlStatus non_finite(Model *m, double t, const double *out, const int *slot) {
+    char names[600] = "", b[QL_REPR_MAX];
+    int found = 0;
+    for (int i = 0; i < N_OUT; i++) {
+        if (isfinite(out[i])) continue;
+        if (found++ < 4) {
+            size_t at = strlen(names);
+            snprintf(names + at, sizeof names - at, "%s%s", found > 1 ? ", " : "", ql_variable_of_real(slot[i])->name);
+        }
+    }
+    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: state became non-finite at t = %s s (%s%s)", MODEL_IDENTIFIER,
+                   ql_g(t, 6, b), names, found > 4 ? "..." : "");
+}
+
+static double rotation_error(const double *R) { return orthonormality_error((const double (*)[3])R); }
+
+static double unit_error(const double *q) { return fabs(sqrt(v3_dot(q, q)) - 1.0); }
+
+/* the worst of load.R, quad[1].R, cable[1].q, quad[2].R, ... (the first of equals), if beyond the tolerance */
+static QlStatus check_manifold(Model *m, double t, const double *out) {
+    char name[64] = "load.R", b[QL_REPR_MAX], tb[QL_REPR_MAX];
+    double worst = rotation_error(out + O_LOAD_R), unit = 0.0, rot = worst;
+    for (int j = 0; j < N; j++) {
+        double e[2] = {rotation_error(out + O_QUAD(j) + 6), unit_error(out + O_CABLE(j))};
+        rot = fmax(rot, e[0]);
+        unit = fmax(unit, e[1]);
+        for (int k = 0; k < 2; k++)
+            if (e[k] > worst) {
+                worst = e[k];
+                snprintf(name, sizeof name, k ? "cable[%d].q" : "quad[%d].R", j + 1);
+            }
+    }
+    if (rot <= MANIFOLD_TOL && unit <= MANIFOLD_TOL) return QL_OK;
+    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: %s left its manifold by %s (> 1e-06) at t = %s s", MODEL_IDENTIFIER,
+                   name, ql_g(worst, 3, b), ql_g(t, 6, tb));
+}
+
+static void note_compression(Model *m, double t, const double *out) {
+    char T[QL_REPR_MAX], tb[QL_REPR_MAX];
+    for (int j = 0; j < N; j++) {
+        double tension = out[O_CABLE(j) + 8];
+        int pushing = tension < 0;
+        if (pushing && !m->st.compressed[j])
+            ql_warn(m, "%s: cable %d in compression (tension %s N) at t = %s s; a real cable would go slack "
+                    "(cable.tension_only = true)", MODEL_IDENTIFIER, j + 1, ql_g(tension, 4, T), ql_g(t, 6, tb));
+        m->st.compressed[j] = pushing;
+    }
+}
+
+/* The outputs at t from the state and the inputs u (the kernel's input buffer). */
+static QlStatus publish(Model *m, double t, const double *u) {
+    double work[PLANT_WORK_SIZE], out[PLANT_OUT_SIZE];
+    int slot[N_OUT];
+    output_slots(slot);
+    int code = plant_publish(m->st.prm, u, m->st.s, work, out);
+    if (code == PLANT_NOT_FINITE) return non_finite(m, t, out, slot);
+    if (code) return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c: failure code %d", code);
+    if (!(out[N_OUT] <= MANIFOLD_TOL && out[N_OUT + 1] <= MANIFOLD_TOL)) {
+        QlStatus s = check_manifold(m, t, out);
+        if (s != QL_OK) return s;
+    }
+    note_compression(m, t, out);
+    for (int i = 0; i < N_OUT; i++) QL_REALS(m)[slot[i]] = out[i];
+    return QL_OK;
+}
+
+/* -- inputs (block.py inputs) --------------------------------------------------------------------- */
+
+static int all_finite_values(const double *x, int n) {
+    for (int i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+/* The inputs into the kernel's buffer u (f, M, dist.F, dist.M); a NaN or infinite one fails naming
+   its group and listing it whole. */
+static QlStatus pack_inputs(Model *m, double t, double *u) {
+    const Reals *r = &m->r;
+    memcpy(u, r->quad_f, sizeof r->quad_f);
+    memcpy(u + N, r->quad_M, sizeof r->quad_M);
+    memcpy(u + 4 * N, r->dist_F, sizeof r->dist_F);
+    memcpy(u + 4 * N + 3, r->dist_M, sizeof r->dist_M);
+    static const char *const names[4] = {"quad[j].f", "quad[j].M", "dist.F", "dist.M"};
+    const int at[4] = {0, N, 4 * N, 4 * N + 3}, rows[4] = {1, N, 1, 1}, cols[4] = {N, 3, 3, 3};
+    for (int g = 0; g < 4; g++) {
+        if (all_finite_values(u + at[g], rows[g] * cols[g])) continue;
+        char list[1200], b[QL_REPR_MAX];
+        if (rows[g] == 1) ql_repr_list(u + at[g], cols[g], list, sizeof list);
+        else ql_repr_rows(u + at[g], rows[g], cols[g], list, sizeof list);
+        return ql_fail(m, QL_NUMERICAL_ERROR, "%s: input %s is not finite at t = %s: %s", MODEL_IDENTIFIER, names[g],
+                       ql_repr(t, b), list);
+    }
+    return QL_OK;
+}
+
+/* -- the model functions -------------------------------------------------------------------------- */
+
+QlStatus model_setup(Model *m) {
+    First first = {0, "", ""};
+    Built b;
+    if (validate(m, keep_first, &first, &b)) return ql_parameter_error(m, first.name, "%s", first.text);
+    QlStatus s = check_kernel_sizes(m);
+    if (s != QL_OK) return s;
+    memset(&m->st, 0, sizeof m->st);
+    pack_constants(m, &b, m->st.prm);
+    m->st.max_step = m->r.integrator_max_step;
+    m->st.h_stable = b.h_stable;
+    load_initial(m, &b, m->st.s);
+    double u[PLANT_IN_SIZE + 2] = {0};
+    s = pack_inputs(m, m->clock, u);
+    return s != QL_OK ? s : publish(m, m->clock, u);
+}
+
+/* CartesianIntegrator.substeps */
+static double substeps(const Model *m, double h) {
+    return fmax(1.0, ceil(h / py_min(m->st.max_step, m->st.h_stable) - 1e-9));
+}
+
+QlStatus model_step(Model *m, double t, double h) {
+    double u[PLANT_IN_SIZE + 2], work[PLANT_WORK_SIZE];
+    QlStatus s = pack_inputs(m, t, u);
+    if (s != QL_OK) return s;
+    double count = substeps(m, h);
+    u[PLANT_IN_SIZE] = h / count;
+    u[PLANT_IN_SIZE + 1] = count;
+    int code = plant_step(m->st.prm, u, m->st.s, work);
+    if (code == PLANT_SINGULAR) return ql_fail(m, QL_NUMERICAL_ERROR, "Singular matrix");
+    if (code) return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c: failure code %d", code);
+    return publish(m, t + h, u);
+}
+
+/* no direct feedthrough; nothing outside st to rebuild or release */
+QlStatus model_evaluate(Model *m) { (void)m; return QL_OK; }
+QlStatus model_restored(Model *m) { (void)m; return QL_OK; }
+void model_free(Model *m) { (void)m; }
