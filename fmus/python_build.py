@@ -1,6 +1,6 @@
-"""Build the registered FMUs: ``python -m fmus.build --out DIR [--only NAME ...]`` -> DIR/<Name>.fmu.
+"""The python flavour of an FMU (``python -m fmus.build --flavour python``): pythonfmu around the Block.
 
-Inside each FMU, resources/ holds
+The way to change the physics in Python and still export it. Inside each FMU, resources/ holds
     <Name>_<hash>.py   entry module (named in slavemodule.txt) with `class <Name>(Fmi2Slave)`
     ql_<hash>/         a private copy of `components` plus fmus/adapter.py, with the native kernels
                        (components/native/*.c) compiled beside their sources, so the FMU needs no
@@ -26,7 +26,6 @@ import hashlib
 import shutil
 import sys
 import tempfile
-import zipfile
 from pathlib import Path
 
 from pythonfmu import FmuBuilder
@@ -34,6 +33,7 @@ from pythonfmu import __version__ as PYTHONFMU_VERSION
 
 from components.native import build, sources
 
+from .archive import normalise_zip
 from .registry import FMUS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,7 +43,8 @@ def bundle_sources(root: Path = ROOT) -> dict[str, Path]:
     """Bundle-relative path -> source file: all of components/ and the adapter."""
     files = {p.relative_to(root).as_posix(): p for pattern in ("*.py", "*.c", "*.h")
              for p in sorted((root / "components").rglob(pattern)) if "__pycache__" not in p.parts}
-    files["adapter.py"] = root / "fmus" / "adapter.py"
+    for module in ("adapter.py", "description.py"):
+        files[module] = root / "fmus" / module
     return files
 
 
@@ -92,18 +93,6 @@ def entry_module(name: str, pkg: str) -> tuple[str, str]:
     return f"{name}_{hashlib.sha256(text.encode()).hexdigest()[:12]}", text
 
 
-def normalise_zip(path: Path) -> None:
-    """Rewrite the archive with sorted entries and fixed metadata, so equal content gives equal bytes."""
-    with zipfile.ZipFile(path) as z:
-        entries = sorted((i.filename, z.read(i)) for i in z.infolist() if not i.is_dir())
-    with zipfile.ZipFile(path, "w") as z:
-        for filename, data in entries:
-            info = zipfile.ZipInfo(filename, date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            z.writestr(info, data)
-
-
 @contextlib.contextmanager
 def _isolated_imports(tmp: Path):
     """FmuBuilder imports the entry module from a temp dir and leaves sys.path changed: undo both
@@ -131,24 +120,3 @@ def build_one(name: str, out: Path, root: Path = ROOT) -> Path:
         fmu = Path(FmuBuilder.build_FMU(script, dest=out / f"{name}.fmu", project_files=[src / pkg]))
     normalise_zip(fmu)
     return fmu
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m fmus.build", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, required=True, help="directory for the .fmu files")
-    ap.add_argument("--only", nargs="+", choices=sorted(FMUS), metavar="NAME",
-                    help=f"build only these (default: all of {', '.join(FMUS)})")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    failed = []
-    for name in args.only or FMUS:
-        try:
-            print(build_one(name, args.out))
-        except Exception as e:  # build the others, then fail
-            failed.append(name)
-            print(f"{name}: build failed: {type(e).__name__}: {e}", file=sys.stderr)
-    return 1 if failed else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,7 +1,8 @@
-"""Every FMU the project builds: model identifier -> (block class as "module:Class", kwargs).
+"""Every FMU the project builds: model identifier -> (block class as "module:Class", kwargs), and
+for the native flavour its C model.
 
-Adding an FMU is one line here. The module path is inside `components`, which fmus/build.py
-bundles under a private name, so it is written relative to that package's root.
+Adding an FMU is one line in each table. The module path is inside `components`, which the python
+flavour bundles under a private name, so it is written relative to that package's root.
 """
 from __future__ import annotations
 
@@ -17,6 +18,23 @@ FMUS: dict[str, tuple[str, dict]] = {
     "LoadController": ("components.control.load_block:LoadController", {"n": 4}),
     "AttitudeController": ("components.control.attitude:AttitudeController", {}),
     "Disturbance": ("components.control.disturbance:Disturbance", {}),
+}
+
+
+
+# model identifier -> its C model (components/native/models/<model>.c and .h), the macros that
+# select it within that file, and the kernels (components/native/*.c) and shared C files it links
+# besides those every model links (fmus/native_build.py COMMON)
+NATIVE: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
+    "ToyIntegrator": ("toys", ("TOY_INTEGRATOR",), ()),
+    "ToyGain": ("toys", ("TOY_GAIN",), ()),
+    "ToyFaulty": ("toys", ("TOY_FAULTY",), ()),
+    "Plant": ("plant", (), ("plant.c", "models/linalg.c", "models/plant_params.c")),
+    "PlantReduced": ("plant_reduced", (), ("models/linalg.c", "models/plant_params.c")),
+    "Reference": ("reference", (), ("reference.c", "models/linalg.c", "models/plant_params.c")),
+    "LoadController": ("load_controller", (), ("load.c", "models/linalg.c", "models/plant_params.c")),
+    "AttitudeController": ("attitude_controller", (), ("attitude.c", "models/linalg.c", "models/plant_params.c")),
+    "Disturbance": ("disturbance", (), ()),
 }
 
 

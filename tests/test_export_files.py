@@ -12,7 +12,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.ssp.ssd import read_ssd
 from fmpy.validation import validate_fmu
 
-from fmus.adapter import START_VALUES, _xml_value
+from fmus.description import START_VALUES, xml_value
 from fmus.registry import FMUS
 from orchestrator.export import export_scenario
 from orchestrator.export.osp import seconds
@@ -60,7 +60,7 @@ def test_every_copy_validates_and_simulates_from_the_export_folder(registered_fm
         users = [i for i in export.structure.instances if export.fmus[i.name] == copy]
         starts = {v.name: v.start for v in read_model_description(str(copy)).modelVariables}
         for name, value in users[0].values.items():
-            assert starts[name] == _xml_value(users[0].model[name].type, value), (copy.name, name)
+            assert starts[name] == xml_value(users[0].model[name].type, value), (copy.name, name)
         step = to_seconds(users[0].step)
         result = simulate_fmu(str(copy), stop_time=10 * step, output_interval=step)
         assert len(result) == 11, copy.name
@@ -128,7 +128,7 @@ def test_ssd_is_valid_ssp_with_values_steps_and_connections(registered_fmus, tmp
     for inst, comp in zip(st.instances, root.iterfind("ssd:System/ssd:Elements/ssd:Component", SSD)):
         assert comp.find("ssd:Annotations/ssc:Annotation/osp:StepSizeHint", SSD).get("value") == repr(to_seconds(inst.step))
         params = {p.get("name"): p[0].get("value") for p in comp.iterfind(".//ssv:Parameter", SSD)}
-        assert params == {n: _xml_value(inst.model[n].type, v) for n, v in inst.values.items()}
+        assert params == {n: xml_value(inst.model[n].type, v) for n, v in inst.values.items()}
 
 
 def test_unconnected_inputs_are_no_connectors(registered_fmus, tmp_path, plant_spring):

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
-from fmus.adapter import START_VALUES, _xml_value
-from fmus.build import normalise_zip
+from fmus.description import START_VALUES, xml_value
+from fmus.archive import normalise_zip
 
 from .xmltext import xml_bytes
 
@@ -51,7 +51,7 @@ def _description(text: bytes, values: dict, types: dict) -> bytes:
     for sv in root.iter("ScalarVariable"):
         name = sv.get("name")
         if name in values:
-            next(iter(sv)).set("start", _xml_value(types[name], values[name]))
+            next(iter(sv)).set("start", xml_value(types[name], values[name]))
             found.add(name)
     missing = set(values) - found
     if missing:

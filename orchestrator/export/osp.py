@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from xml.etree.ElementTree import Element, SubElement
 
-from fmus.adapter import _xml_value
+from fmus.description import xml_value
 
 from ..timebase import TICKS_PER_SECOND
 
@@ -41,7 +41,7 @@ def osp_structure(structure, copies) -> Element:
             values = SubElement(sim, "InitialValues")
             for name, value in inst.values.items():
                 kind = inst.model[name].type
-                SubElement(SubElement(values, "InitialValue", variable=name), kind, value=_xml_value(kind, value))
+                SubElement(SubElement(values, "InitialValue", variable=name), kind, value=xml_value(kind, value))
     conns = SubElement(root, "Connections") if structure.connections else None  # the schema wants one or more
     for c in structure.connections:
         vc = SubElement(conns, "VariableConnection")

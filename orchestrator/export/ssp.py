@@ -16,7 +16,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
-from fmus.adapter import _xml_value
+from fmus.description import xml_value
 
 from .osp import seconds
 
@@ -58,7 +58,7 @@ def _component(elements: Element, structure, inst, source: str) -> None:
         params = SubElement(pset, "ssv:Parameters")
         for name, value in inst.values.items():
             kind = inst.model[name].type
-            SubElement(SubElement(params, "ssv:Parameter", name=name), f"ssv:{kind}", value=_xml_value(kind, value))
+            SubElement(SubElement(params, "ssv:Parameter", name=name), f"ssv:{kind}", value=xml_value(kind, value))
     _annotation(comp, "osp:StepSizeHint", value=seconds(inst.step))
 
 

@@ -1,0 +1,51 @@
+"""Build the registered FMUs: ``python -m fmus.build --out DIR [--only NAME ...] [--flavour native|python]``.
+
+native (default): the component's C model behind the FMI 2.0 C layer, with its sources
+(fmus/native_build.py); what other tools import. python: pythonfmu around the Python block
+(fmus/python_build.py), the way to change the physics in Python and still export it. Both write
+DIR/<Name>.fmu, byte-reproducible.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .registry import FMUS
+
+FLAVOURS = ("native", "python")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def build_one(name: str, out: Path, root: Path = ROOT, flavour: str = "native") -> Path:
+    """Build out/<name>.fmu of the given flavour from the sources under `root`."""
+    if flavour not in FLAVOURS:
+        raise ValueError(f"flavour must be one of {', '.join(FLAVOURS)}, got {flavour!r}")
+    if flavour == "native":
+        from .native_build import build_native
+        return build_native(name, Path(out), root)
+    from .python_build import build_one as build_python
+    return build_python(name, Path(out), root)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m fmus.build", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True, help="directory for the .fmu files")
+    ap.add_argument("--only", nargs="+", choices=sorted(FMUS), metavar="NAME",
+                    help=f"build only these (default: all of {', '.join(FMUS)})")
+    ap.add_argument("--flavour", choices=FLAVOURS, default="native",
+                    help="native: C model, no Python needed (default); python: pythonfmu around the Python block")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    failed = []
+    for name in args.only or FMUS:
+        try:
+            print(build_one(name, args.out, flavour=args.flavour))
+        except Exception as e:  # build the others, then fail
+            failed.append(name)
+            print(f"{name}: build failed: {type(e).__name__}: {e}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""modelDescription.xml of an FMU, from the component's Interface: the same for both flavours.
+
+Units, causality, variability, start values, ModelStructure (outputs depend on the inputs only
+through direct feedthrough) and the DefaultExperiment come from the Interface; what differs between
+the native and the python flavour (generation tool, whether an execution tool is needed, the C
+sources, the log categories) is passed in.
+"""
+from __future__ import annotations
+
+import types
+from xml.etree.ElementTree import Element, SubElement
+
+CAUSALITIES = ("parameter", "input", "output")
+# A copy of an FMU with other start values (made by orchestrator/export) carries them in its resources
+# too, as {name: value}: hosts need not apply modelDescription start values (FMPy's SSP runner does
+# not). Both flavours apply them at instantiation. A native copy also names its own GUID there (the
+# binary accepts its build's GUID or that one).
+START_VALUES = "start_values.json"
+COPY_GUID = "guid.txt"
+
+# SI base-unit exponents (FMI 2.0 BaseUnit) of every unit an interface may use.
+UNITS = types.MappingProxyType({
+    "1": {},
+    "rad": {"rad": 1},
+    "m": {"m": 1},
+    "s": {"s": 1},
+    "kg": {"kg": 1},
+    "1/s": {"s": -1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+    "1/s2": {"s": -2},
+    "N.m.s": {"kg": 1, "m": 2, "s": -1},
+    "m/s3": {"m": 1, "s": -3},
+    "m/s4": {"m": 1, "s": -4},
+    "rad/s3": {"rad": 1, "s": -3},
+    "rad/s4": {"rad": 1, "s": -4},
+})
+
+def model_description(iface, identifier: str, guid: str, log_categories: dict, tool: str,
+                      needs_execution_tool: bool = False, source_files: tuple = ()) -> Element:
+    """The whole modelDescription (pythonfmu's own lacks units, dependencies and InitialUnknowns).
+
+    guid: without braces; source_files: the C files of sources/ an importer compiles."""
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": identifier, "guid": f"{{{guid}}}", "description": iface.description,
+        "generationTool": tool, "variableNamingConvention": "structured"})
+    cs = SubElement(root, "CoSimulation", {
+        "modelIdentifier": identifier, "needsExecutionTool": "true" if needs_execution_tool else "false",
+        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true"})
+    if source_files:
+        files = SubElement(cs, "SourceFiles")
+        for name in source_files:
+            SubElement(files, "File", name=name)
+
+    used = sorted({v.unit for v in iface.variables if v.type == "Real" and v.unit})
+    unknown = [u for u in used if u not in UNITS]
+    if unknown:
+        raise ValueError(f"{identifier}: units {unknown} have no entry in fmus.description.UNITS")
+    if used:
+        defs = SubElement(root, "UnitDefinitions")
+        for u in used:
+            SubElement(SubElement(defs, "Unit", name=u), "BaseUnit", {k: str(e) for k, e in UNITS[u].items()})
+
+    cats = SubElement(root, "LogCategories")
+    for name, text in log_categories.items():
+        SubElement(cats, "Category", name=name, description=text)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(iface.default_stop)),
+               stepSize=repr(float(iface.default_step)))
+
+    mv = SubElement(root, "ModelVariables")
+    for vr, v in enumerate(iface.variables):
+        mv.append(_scalar_variable(vr, v, identifier))
+
+    index = {c: [i + 1 for i, v in enumerate(iface.variables) if v.causality == c] for c in CAUSALITIES}
+    # At communication points an output depends on the inputs only through direct feedthrough.
+    # Initial outputs get no `dependencies` (= all knowns: inputs and parameters): a block without
+    # feedthrough may still publish input-driven outputs in initialize (the plant's load.a does).
+    deps = " ".join(map(str, index["input"])) if iface.feedthrough else ""
+    ms = SubElement(root, "ModelStructure")
+    if index["output"]:
+        outputs, initial = SubElement(ms, "Outputs"), SubElement(ms, "InitialUnknowns")
+        for i in index["output"]:
+            SubElement(outputs, "Unknown", index=str(i), dependencies=deps)
+            SubElement(initial, "Unknown", index=str(i))
+    return root
+
+
+def _scalar_variable(vr: int, v, identifier: str) -> Element:
+    attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality}
+    if v.description:
+        attrs["description"] = v.description
+    if v.causality == "parameter":
+        attrs.update(variability="fixed", initial="exact")
+    else:
+        attrs["variability"] = "continuous" if v.type == "Real" else "discrete"
+    if v.causality == "output":
+        attrs["initial"] = "calculated"  # computed by Block.initialize, so no start attribute
+    sv = Element("ScalarVariable", attrs)
+    typed = {}
+    if v.type == "Real" and v.unit:
+        typed["unit"] = v.unit
+    elif v.unit:
+        raise ValueError(f"{identifier}: {v.name} is {v.type}; only Real variables carry units in FMI 2.0")
+    if v.causality != "output":
+        typed["start"] = xml_value(v.type, v.start)
+    SubElement(sv, v.type, typed)
+    return sv
+
+
+def xml_value(type_: str, x) -> str:
+    """A start value as modelDescription.xml writes it (Reals: the shortest repr that round-trips)."""
+    if type_ == "Real":
+        return repr(float(x))
+    if type_ == "Boolean":
+        return "true" if x else "false"
+    return str(int(x)) if type_ == "Integer" else str(x)

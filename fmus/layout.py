@@ -1,0 +1,175 @@
+"""The C value layout of a component, generated from its Interface: the one place names become slots.
+
+Every variable belongs to a group: its name with the indices taken out (``quad[2].M[3]`` is element
+[1][2] of group ``quad_M``; ``load.R[1,2]`` element [0][1] of ``load_R``). A group becomes one
+field of the struct of its type (Reals: double, Integers and Booleans: int, Strings: char arrays),
+with one dimension per index position, in the order the groups first appear in the interface.
+C model code then writes ``m->r.quad_M[j][i]`` and never a number; the FMI layer maps a value
+reference (the variable's position in the interface, as modelDescription.xml numbers it) to its
+type and slot through the generated table QL_VARIABLES. `header` writes model_layout.h;
+`Layout.slot` gives the same slots to Python.
+"""
+from __future__ import annotations
+
+import keyword
+import math
+import re
+from dataclasses import dataclass, field
+
+from components.interface import Interface, Variable
+
+C_TYPES = {"Real": "double", "Integer": "int", "Boolean": "int", "String": "char"}
+STRUCTS = {"Real": "Reals", "Integer": "Integers", "Boolean": "Booleans", "String": "Strings"}
+CAUSALITY = {"parameter": "QL_PARAMETER", "input": "QL_INPUT", "output": "QL_OUTPUT"}
+_TOKEN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[([0-9]+(?:,[0-9]+)*)\])?$")
+_C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float for goto
+if inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
+void volatile while""".split())
+
+
+class LayoutError(ValueError):
+    """An interface whose names cannot be laid out as C fields."""
+
+
+def split_name(name: str) -> tuple[str, tuple[int, ...]]:
+    """('quad_M', (1, 2)) for 'quad[2].M[3]': the group's field name and the 0-based indices."""
+    parts, index = [], []
+    for token in name.split("."):
+        m = _TOKEN.match(token)
+        if not m:
+            raise LayoutError(f"variable {name!r}: {token!r} is not a name with optional [i] or [i,k] indices")
+        parts.append(m.group(1))
+        if m.group(2):
+            index += [int(i) - 1 for i in m.group(2).split(",")]
+    if any(i < 0 for i in index):
+        raise LayoutError(f"variable {name!r}: indices start at 1")
+    return "_".join(parts), tuple(index)
+
+
+@dataclass
+class Group:
+    field: str
+    type: str
+    causality: str
+    dims: tuple[int, ...]
+    members: dict[tuple[int, ...], Variable] = field(default_factory=dict)
+    offset: int = 0            # first slot in the struct of its type
+
+    @property
+    def size(self) -> int:
+        return math.prod(self.dims)
+
+    def slot(self, index: tuple[int, ...]) -> int:
+        at = 0
+        for i, d in zip(index, self.dims):
+            at = at * d + i
+        return self.offset + at
+
+
+@dataclass
+class Layout:
+    interface: Interface
+    groups: list[Group]
+    n: int | None = None
+
+    def __post_init__(self):
+        self._of = {}
+        for g in self.groups:
+            for index, v in g.members.items():
+                self._of[v.name] = (g, index)
+
+    def slot(self, name: str) -> int:
+        """The slot of a variable in the array of its type."""
+        g, index = self._of[name]
+        return g.slot(index)
+
+    def count(self, type_: str) -> int:
+        return sum(g.size for g in self.groups if g.type == type_)
+
+
+def layout(iface: Interface, n: int | None = None) -> Layout:
+    groups: dict[str, Group] = {}
+    for v in iface.variables:
+        name, index = split_name(v.name)
+        if name in _C_KEYWORDS or keyword.iskeyword(name):
+            raise LayoutError(f"variable {v.name!r}: its group name {name!r} is a reserved word")
+        g = groups.get(name)
+        if g is None:
+            g = groups[name] = Group(name, v.type, v.causality, ())
+        elif (g.type, g.causality) != (v.type, v.causality):
+            raise LayoutError(f"variable {v.name!r} is {v.type} {v.causality}, the rest of group {name!r} "
+                              f"{g.type} {g.causality}")
+        if g.members and len(next(iter(g.members))) != len(index):
+            raise LayoutError(f"variable {v.name!r} has {len(index)} indices, others of group {name!r} not")
+        g.members[index] = v
+    for g in groups.values():
+        rank = len(next(iter(g.members)))
+        g.dims = tuple(max(ix[k] for ix in g.members) + 1 for k in range(rank))
+        if len(g.members) != g.size:
+            raise LayoutError(f"group {g.field!r} of {iface.model_name} has {len(g.members)} of the "
+                              f"{g.size} elements of {list(g.dims)}: every index must be present")
+    at = dict.fromkeys(STRUCTS, 0)
+    for g in groups.values():
+        g.offset = at[g.type]
+        at[g.type] += g.size
+    return Layout(iface, list(groups.values()), n)
+
+
+def _c_string(s: str) -> str:
+    out = []
+    for ch in s.encode("utf-8"):
+        c = chr(ch)
+        out.append(c if 32 <= ch < 127 and c not in '"\\?' else f"\\{ch:03o}")
+    return '"' + "".join(out) + '"'
+
+
+def _c_double(x: float) -> str:
+    x = float(x)
+    if math.isnan(x):
+        return "(0.0 / 0.0)"
+    if math.isinf(x):
+        return "(1.0 / 0.0)" if x > 0 else "(-1.0 / 0.0)"
+    return repr(x)
+
+
+def header(lay: Layout, model_header: str) -> str:
+    """model_layout.h for the C model whose own header (its ModelState) is `model_header`."""
+    iface = lay.interface
+    lines = [f"/* model_layout.h of {iface.model_name}: generated by fmus/layout.py from the component's "
+             "Interface; do not edit. */",
+             "#ifndef QL_MODEL_LAYOUT_H", "#define QL_MODEL_LAYOUT_H", "",
+             f"#define MODEL_IDENTIFIER {_c_string(iface.model_name)}",
+             f"#define MODEL_FEEDTHROUGH {int(iface.feedthrough)}"]
+    if lay.n is not None:
+        lines.append(f"#define QL_N {lay.n}")
+    lines.append(f"#define N_VARIABLES {len(iface.variables)}")
+    for t, struct in STRUCTS.items():
+        lines.append(f"#define N_{struct.upper()} {lay.count(t)}")
+    lines.append("")
+    for t, struct in STRUCTS.items():
+        fields = [g for g in lay.groups if g.type == t]
+        lines.append("typedef struct {")
+        for g in fields:
+            dims = "".join(f"[{d}]" for d in g.dims)
+            if t == "String":
+                dims += "[QL_STRING_MAX]"
+            lines.append(f"    {C_TYPES[t]} {g.field}{dims};")
+        if not fields:
+            lines.append("    int none_;            /* no variable of this type */")
+        lines.append(f"}} {struct};")
+        unit = "QL_STRING_MAX" if t == "String" else "1"
+        size = f"N_{struct.upper()} * {unit} * sizeof({C_TYPES[t]})" if fields else "sizeof(int)"
+        lines.append(f"typedef char ql_{struct.lower()}_layout_[sizeof({struct}) == {size} ? 1 : -1];")
+        lines.append("")
+    lines.append("#ifdef QL_DEFINE_VARIABLES")
+    lines.append("const QlVariable QL_VARIABLES[N_VARIABLES] = {")
+    for v in iface.variables:
+        if v.type == "String":
+            start, text = "0.0", _c_string(str(v.start))
+        else:
+            start, text = _c_double(float(v.start)), "0"
+        lines.append(f"    {{{_c_string(v.name)}, QL_{v.type.upper()}, {CAUSALITY[v.causality]}, "
+                     f"{lay.slot(v.name)}, {start}, {text}}},")
+    lines += ["};", "#else", "extern const QlVariable QL_VARIABLES[N_VARIABLES];", "#endif", "",
+              f"#include {_c_string(model_header)}", "", "#endif", ""]
+    return "\n".join(lines)

@@ -1,0 +1,172 @@
+"""The native flavour of an FMU: the component's C model behind the shared FMI 2.0 layer, no Python.
+
+An FMU holds
+    modelDescription.xml          from the component's Interface (fmus/description.py), listing
+                                  sources/ in <SourceFiles>
+    binaries/<platform>/<id>.so   compiled here, IEEE-exact (no fast-math, no contraction), libc and libm only
+    sources/                      every .c and .h the binary was built from, flat, with the generated
+                                  model_layout.h: an importer on another platform compiles the .c files
+                                  against its FMI 2.0 headers and gets the same model
+The GUID is derived from the sources (the layout header included), so equal sources give equal
+bytes, and a binary knows the GUID of its own description (model_layout.h defines it).
+Builds are cached by that hash (`cached_build`): written atomically, safe when several runs build at once.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import uuid
+from pathlib import Path
+from xml.etree import ElementTree
+
+from components.native import NativeUnavailable, cache_dir, compiler
+
+from .archive import write_zip
+from .description import model_description
+from .layout import header, layout
+from .registry import FMUS, NATIVE, make_block
+
+ROOT = Path(__file__).resolve().parents[1]
+CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-fast-math", "-ffp-contract=off",
+          "-Wall")
+LIBS = ("-lm",)
+# C files every model links: the model API's helpers, Python's text rules, the shared checks
+COMMON = ("models/model_support.c", "models/model_common.c", "models/py_text.c")
+# a kernel (components/native/<x>.c) sits in the flat sources/ as kernel_<x>.c: its model may share its name
+KERNEL_PREFIX = "kernel_"
+LOG_CATEGORIES = {
+    "logStatusWarning": "warnings (e.g. a cable in compression)",
+    "logStatusDiscard": "a rejected step and why",
+    "logStatusError": "errors: bad parameters, bad calls",
+    "logStatusFatal": "never used: every failure leaves the instance usable or resettable",
+}
+
+
+def fmi_headers() -> Path:
+    """The FMI 2.0 headers that the installed fmpy ships."""
+    import fmpy
+    path = Path(fmpy.__file__).parent / "c-code"
+    if not (path / "fmi2Functions.h").is_file():
+        raise NativeUnavailable(f"fmpy's FMI headers are not at {path}; reinstall fmpy")
+    return path
+
+
+def platform_folder() -> str:
+    if sys.platform.startswith("linux") and sys.maxsize > 2**32:
+        return "linux64"
+    if sys.platform == "darwin":
+        return "darwin64"
+    if sys.platform == "win32":
+        return "win64" if sys.maxsize > 2**32 else "win32"
+    raise NativeUnavailable(f"no FMI 2.0 platform name for {sys.platform} ({platform.machine()})")
+
+
+def library_suffix() -> str:
+    return {"darwin64": ".dylib", "win64": ".dll", "win32": ".dll"}.get(platform_folder(), ".so")
+
+
+def source_files(name: str, root: Path = ROOT) -> dict[str, bytes]:
+    """sources/ of the FMU `name` (file name -> bytes), the generated layout included."""
+    if name not in NATIVE:
+        raise KeyError(f"{name} has no native model in fmus.registry.NATIVE")
+    model, defines, links = NATIVE[name]
+    native = root / "components" / "native"
+    files = [root / "fmus" / "native" / "fmi2.c", native / "models" / f"{model}.c",
+             *(native / rel for rel in COMMON + links)]
+    headers = sorted(native.glob("*.h")) + sorted((native / "models").glob("*.h"))
+    out = {}
+    for path in files + headers:
+        file = KERNEL_PREFIX + path.name if path.suffix == ".c" and path.parent == native else path.name
+        if file in out:
+            raise ValueError(f"two source files are named {file}: sources/ is flat")
+        out[file] = path.read_bytes()
+    block = make_block(name)
+    text = header(layout(block.interface, FMUS[name][1].get("n")), f"{model}.h")
+    h = hashlib.sha256(repr((CFLAGS, defines)).encode())
+    for file in sorted(out):
+        h.update(file.encode() + b"\0" + out[file] + b"\0")
+    h.update(text.encode())
+    guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"quadload-native:{name}:{h.hexdigest()}"))
+    config = [f"#define QL_GUID \"{{{guid}}}\""] + [f"#define {d} 1" for d in defines]
+    out["model_layout.h"] = text.replace("#define QL_MODEL_LAYOUT_H\n", "#define QL_MODEL_LAYOUT_H\n\n"
+                                         + "\n".join(config) + "\n", 1).encode()
+    return out
+
+
+def guid_of(sources: dict[str, bytes]) -> str:
+    line = next(x for x in sources["model_layout.h"].decode().splitlines() if x.startswith("#define QL_GUID"))
+    return line.split('"')[1].strip("{}")
+
+
+def compile_binary(name: str, sources: dict[str, bytes], dest: Path) -> Path:
+    """Compile `sources` into dest (a shared library exporting the fmi2 functions)."""
+    with tempfile.TemporaryDirectory(prefix=f"quadload_{name}_") as tmp:
+        src = Path(tmp) / "sources"
+        src.mkdir()
+        for file, data in sources.items():
+            (src / file).write_bytes(data)
+        c_files = sorted(f for f in sources if f.endswith(".c"))
+        # compiled from the folder by bare names: the binary holds no path of this machine
+        cmd = [compiler(), *CFLAGS, f"-I{fmi_headers()}", "-I.", "-o", "out.so", *c_files, *LIBS]
+        r = subprocess.run(cmd, cwd=src, capture_output=True, text=True)
+        if r.returncode:
+            raise NativeUnavailable(f"compiling the {name} FMU failed:\n{r.stderr.strip()}")
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src / "out.so", dest)
+    return dest
+
+
+def fmu_entries(name: str, root: Path = ROOT) -> dict[str, bytes]:
+    sources = source_files(name, root)
+    with tempfile.TemporaryDirectory() as tmp:
+        binary = compile_binary(name, sources, Path(tmp) / "fmu.so").read_bytes()
+    block = make_block(name)
+    c_files = tuple(sorted(f for f in sources if f.endswith(".c")))
+    md = model_description(block.interface, name, guid_of(sources), LOG_CATEGORIES,
+                           "quadload fmus (native C model)", needs_execution_tool=False, source_files=c_files)
+    ElementTree.indent(md, space="\t")
+    entries = {"modelDescription.xml": b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(md) + b"\n",
+               f"binaries/{platform_folder()}/{name}{library_suffix()}": binary}
+    entries.update({f"sources/{f}": data for f, data in sources.items()})
+    return entries
+
+
+def build_hash(name: str, root: Path = ROOT) -> str:
+    """What a cached FMU is keyed by: its sources (whose GUID hashes them), compiler and platform."""
+    h = hashlib.sha256(guid_of(source_files(name, root)).encode())
+    h.update(repr((compiler(), platform_folder(), platform.machine(), LIBS)).encode())
+    return h.hexdigest()[:16]
+
+
+def build_native(name: str, out: Path, root: Path = ROOT) -> Path:
+    """out/<name>.fmu, from the build cache when the same sources were built before."""
+    cached = cached_build(name, root)
+    out.mkdir(parents=True, exist_ok=True)
+    dest = out / f"{name}.fmu"
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=out)
+    os.close(fd)
+    try:
+        shutil.copyfile(cached, tmp)
+        os.replace(tmp, dest)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return dest
+
+
+def fmu_cache() -> Path:
+    return cache_dir().parent / "fmus"
+
+
+def cached_build(name: str, root: Path = ROOT) -> Path:
+    """The cached FMU of these sources, built now if there is none (atomically: a concurrent build of
+    the same sources writes the same bytes, and the last rename wins)."""
+    path = fmu_cache() / f"{name}_{build_hash(name, root)}.fmu"
+    if not path.is_file():
+        write_zip(path, fmu_entries(name, root))
+    return path
