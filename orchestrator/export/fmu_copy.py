@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import json
 import uuid
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
-from fmus.description import START_VALUES, xml_value
-from fmus.archive import normalise_zip
+from fmus.archive import read_zip, write_zip
+from fmus.description import COPY_GUID, START_VALUES, xml_value
 
 from .xmltext import xml_bytes
 
@@ -65,13 +64,11 @@ def _description(text: bytes, values: dict, types: dict) -> bytes:
 def write_copy(source: Path, dest: Path, copy: Copy, model) -> Path:
     """Write `copy` of the FMU file `source` (ModelInfo `model`) to `dest`, reproducibly."""
     types = {v.name: v.type for v in model.variables}
-    with zipfile.ZipFile(source) as z:
-        entries = {i.filename: z.read(i) for i in z.infolist() if not i.is_dir()}
+    entries = read_zip(source)
     entries["modelDescription.xml"] = _description(entries["modelDescription.xml"], copy.values, types)
     if copy.values:
         entries[f"resources/{START_VALUES}"] = (json.dumps(copy.values, indent=1, sort_keys=True) + "\n").encode()
-    with zipfile.ZipFile(dest, "w") as z:
-        for name, data in entries.items():
-            z.writestr(name, data)
-    normalise_zip(dest)
-    return dest
+        # a native binary accepts the GUID of its own build or the one its resources name
+        guid = ElementTree.fromstring(entries["modelDescription.xml"]).get("guid")
+        entries[f"resources/{COPY_GUID}"] = (guid + "\n").encode()
+    return write_zip(dest, entries)
