@@ -60,7 +60,7 @@ def test_table_is_interpolated_linearly_and_held_outside(tmp_path):
         assert np.allclose(M, w * np.array([0.5, 0, 4]), rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("text, where", [
+BAD_TABLES = [
     (HEADER + "0,0,0,0,0,0,0\n2,1,1,1,1,1,1\n1,0,0,0,0,0,0\n", r"line 4: time 1.0 does not follow 2.0 on line 3.*increase strictly"),
     (HEADER + "0,0,0,0,0,0,0\n0,1,1,1,1,1,1\n", r"line 3: time 0.0 does not follow 0.0"),
     (HEADER + "0,0,0,0,0,0,0\n1,nan,0,0,0,0,0\n", r"line 3, column 'F1': nan is not allowed; values must be finite"),
@@ -72,7 +72,10 @@ def test_table_is_interpolated_linearly_and_held_outside(tmp_path):
     (HEADER + "0,0,0,0,0,0\n", r"line 2 has 6 fields, the header has 7"),
     (HEADER, r"has a header but no data rows"),
     ("\n# nothing\n", r"is empty"),
-])
+]
+
+
+@pytest.mark.parametrize("text, where", BAD_TABLES)
 def test_bad_tables_name_the_file_the_place_and_the_rule(tmp_path, text, where):
     path = tmp_path / "bad.csv"
     path.write_text(text)

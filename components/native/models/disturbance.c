@@ -1,0 +1,529 @@
+/* The Disturbance (components/control/disturbance.py) as a complete C model: the profiles none,
+   paper, constant and table, and the table read from its CSV file as read_table reads it, with
+   its messages (file, line, column), and interpolated as numpy.interp does.
+
+   Where the file is: table.file as given, relative to the process's working directory as
+   Python's open() takes it; a relative name not found there is then looked for in the FMU's
+   resources folder, so an FMU can carry its own table. Messages name the file as given.
+
+   Reading as Python reads it: open(path, newline="") decodes UTF-8 in chunks of 8192 bytes
+   (io.TextIOWrapper), csv.reader splits records with the excel dialect, and the records (not the
+   physical lines: a quoted field may hold a newline) are what read_table's "line" counts. Python
+   decodes a chunk only when the reader needs its lines, so a field over the csv module's limit
+   before an undecodable byte in a later chunk is the error it names; here the whole file is
+   decoded first, which names the byte. */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model.h"
+#include "model_common.h"
+#include "py_text.h"
+
+static const char *const PROFILES[] = {"none", "paper", "constant", "table", NULL};
+enum { NONE, PAPER, CONSTANT, TABLE };
+static const char *const COLUMNS[] = {"time", "F1", "F2", "F3", "M1", "M2", "M3", NULL};
+enum { N_COLUMNS = 7 };
+
+#define FIELD_LIMIT 131072       /* csv.field_size_limit(), in characters */
+#define CHUNK 8192               /* io.TextIOWrapper's _CHUNK_SIZE */
+#define REPR_MAX 512             /* a quoted field in a message: longer ones are cut with "..." */
+
+/* the rows of (time, F1, F2, F3, M1, M2, M3) */
+typedef struct {
+    size_t n;
+    double v[];
+} Table;
+
+/* a table problem: "<table.file as given>: <what>" */
+typedef struct {
+    const char *path;
+    char *text;
+    size_t size;
+} Problem;
+
+static int bad(Problem *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int bad(Problem *p, const char *fmt, ...) {
+    int at = snprintf(p->text, p->size, "%s: ", p->path);
+    if (at < 0 || (size_t)at >= p->size) return 1;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(p->text + at, p->size - (size_t)at, fmt, ap);
+    va_end(ap);
+    return 1;
+}
+
+static int unreadable(Problem *p, const char *why) { return bad(p, "cannot be read as a CSV table (%s)", why); }
+
+/* -- the file's bytes --------------------------------------------------------------------------- */
+
+/* the whole file, or NULL with *err the errno (a folder opens, then fails to read: EISDIR) */
+static char *slurp(const char *path, size_t *n, int *err) {
+    errno = 0;
+    FILE *fh = fopen(path, "rb");
+    if (!fh) {
+        *err = errno;
+        return NULL;
+    }
+    size_t cap = 1 << 16, len = 0;
+    char *buf = malloc(cap);
+    for (size_t got = 1; buf && got;) {
+        if (len == cap) {
+            char *more = realloc(buf, cap *= 2);
+            if (!more) free(buf);
+            buf = more;
+            if (!buf) break;
+        }
+        got = fread(buf + len, 1, cap - len, fh);
+        len += got;
+    }
+    *err = !buf ? ENOMEM : ferror(fh) ? (errno ? errno : EIO) : 0;
+    fclose(fh);
+    if (*err) {
+        free(buf);
+        return NULL;
+    }
+    *n = len;
+    return buf;
+}
+
+static int is_absolute(const char *path) {
+    return path[0] == '/' || path[0] == '\\' || (path[0] && path[1] == ':');
+}
+
+/* table.file as given, else a relative name inside the resources folder; errors as Python's
+   OSError says them for the name as given ("[Errno 2] No such file or directory: 'x.csv'") */
+static char *file_bytes(const char *given, const char *resources, size_t *n, Problem *p) {
+    int err, first;
+    char *bytes = slurp(given, n, &err);
+    first = err;
+    if (!bytes && err == ENOENT && !is_absolute(given) && resources && resources[0]) {
+        char *inside = malloc(strlen(resources) + strlen(given) + 2);
+        if (inside) {
+            sprintf(inside, "%s/%s", resources, given);
+            bytes = slurp(inside, n, &err);
+            free(inside);
+        }
+    }
+    if (!bytes) {
+        char why[QL_MESSAGE_MAX], name[REPR_MAX];
+        snprintf(why, sizeof why, "[Errno %d] %s: %s", first, strerror(first),
+                 ql_repr_str(given, strlen(given), name, sizeof name));
+        unreadable(p, why);
+    }
+    return bytes;
+}
+
+/* -- UTF-8, as Python decodes the file ---------------------------------------------------------- */
+
+/* UnicodeDecodeError's text for bytes [s, e) of the decoder's input, which starts at `base` */
+static int decode_error(Problem *p, const char *b, size_t base, size_t s, size_t e, const char *reason) {
+    char why[256];
+    if (e - s == 1)
+        snprintf(why, sizeof why, "'utf-8' codec can't decode byte 0x%02x in position %zu: %s", (unsigned char)b[s],
+                 s - base, reason);
+    else
+        snprintf(why, sizeof why, "'utf-8' codec can't decode bytes in position %zu-%zu: %s", s - base, e - 1 - base,
+                 reason);
+    return unreadable(p, why);
+}
+
+/* Each read gives the decoder the bytes it kept (a sequence cut by the chunk's end) and the next
+   chunk; the read at the end gives it nothing and says so, and what it kept is then an error. */
+static int utf8_problem(const char *b, size_t n, Problem *p) {
+    size_t base = 0, end = 0;
+    for (;;) {
+        int final = end == n;
+        if (!final) end = end + CHUNK < n ? end + CHUNK : n;
+        size_t i = base;
+        while (i < end) {
+            unsigned cp;
+            int len = ql_utf8_decode(b + i, end - i, &cp);
+            if (len > 0) {
+                i += (size_t)len;
+            } else if (len == -4 && !final) {
+                break;
+            } else {
+                return len == 0 ? decode_error(p, b, base, i, i + 1, "invalid start byte")
+                     : len == -4 ? decode_error(p, b, base, i, end, "unexpected end of data")
+                     : decode_error(p, b, base, i, i + (size_t)-len, "invalid continuation byte");
+            }
+        }
+        if (final) return 0;
+        base = i;
+    }
+}
+
+/* -- csv.reader --------------------------------------------------------------------------------- */
+
+typedef struct {
+    size_t at, len;
+} Span;
+
+typedef struct {
+    char *chars;               /* every field's characters, one field after another */
+    size_t n_chars;
+    Span *fields;              /* into chars */
+    size_t n_fields, cap_fields;
+    Span *records;             /* into fields: the first, how many */
+    size_t n_records, cap_records;
+    size_t field_at, field_chars, record_at;
+    int state;
+} Csv;
+
+enum { START_RECORD, START_FIELD, IN_FIELD, IN_QUOTED_FIELD, QUOTE_IN_QUOTED_FIELD, EAT_CRNL };
+#define EOL (-1)                 /* the end of a line, after its characters */
+
+static int append(Span **a, size_t *n, size_t *cap, Span x) {
+    if (*n == *cap) {
+        size_t more = *cap ? 2 * *cap : 64;
+        Span *grown = realloc(*a, more * sizeof **a);
+        if (!grown) return 0;
+        *a = grown;
+        *cap = more;
+    }
+    (*a)[(*n)++] = x;
+    return 1;
+}
+
+static int add_char(Csv *c, int ch, Problem *p) {
+    if ((ch & 0xC0) != 0x80) {                    /* a character starts (not a UTF-8 continuation) */
+        if (c->field_chars >= FIELD_LIMIT) {
+            char why[64];
+            snprintf(why, sizeof why, "field larger than field limit (%d)", FIELD_LIMIT);
+            return unreadable(p, why);
+        }
+        c->field_chars++;
+    }
+    c->chars[c->n_chars++] = (char)ch;
+    return 0;
+}
+
+static int save_field(Csv *c, Problem *p) {
+    Span f = {c->field_at, c->n_chars - c->field_at};
+    c->field_at = c->n_chars;
+    c->field_chars = 0;
+    return append(&c->fields, &c->n_fields, &c->cap_fields, f) ? 0 : unreadable(p, "out of memory");
+}
+
+static int end_record(Csv *c, Problem *p) {
+    Span r = {c->record_at, c->n_fields - c->record_at};
+    c->record_at = c->n_fields;
+    return append(&c->records, &c->n_records, &c->cap_records, r) ? 0 : unreadable(p, "out of memory");
+}
+
+/* the end of a field at a delimiter (next: START_FIELD), a newline or the line's end */
+static int field_ends(Csv *c, int ch, Problem *p) {
+    c->state = ch == ',' ? START_FIELD : ch == EOL ? START_RECORD : EAT_CRNL;
+    return save_field(c, p);
+}
+
+/* one character of the excel dialect's state machine (delimiter ',', quote '"' doubled inside
+   quotes, not strict). EAT_CRNL meets nothing but the rest of a line ending and EOL here, as
+   lines end at every newline. */
+static int csv_char(Csv *c, int ch, Problem *p) {
+    int newline = ch == '\n' || ch == '\r' || ch == EOL;
+    switch (c->state) {
+        case START_RECORD:
+            if (ch == EOL) return 0;                  /* an empty line: a record of no fields */
+            if (newline) {
+                c->state = EAT_CRNL;
+                return 0;
+            }
+            c->state = START_FIELD;
+            /* fall through */
+        case START_FIELD:
+            if (newline || ch == ',') return field_ends(c, ch, p);
+            if (ch == '"') {
+                c->state = IN_QUOTED_FIELD;
+                return 0;
+            }
+            c->state = IN_FIELD;
+            return add_char(c, ch, p);
+        case IN_FIELD:
+            return newline || ch == ',' ? field_ends(c, ch, p) : add_char(c, ch, p);
+        case IN_QUOTED_FIELD:
+            if (ch == EOL) return 0;                  /* the newline itself was a character of the field */
+            if (ch != '"') return add_char(c, ch, p);
+            c->state = QUOTE_IN_QUOTED_FIELD;
+            return 0;
+        case QUOTE_IN_QUOTED_FIELD:
+            if (newline || ch == ',') return field_ends(c, ch, p);
+            c->state = ch == '"' ? IN_QUOTED_FIELD : IN_FIELD;
+            return add_char(c, ch, p);
+        default:                                      /* EAT_CRNL */
+            if (ch == EOL) c->state = START_RECORD;
+            return 0;
+    }
+}
+
+/* where the line starting at i ends, as a file opened with newline="" splits lines: after "\n",
+   "\r\n", or a "\r" not followed by "\n" */
+static size_t line_end(const char *b, size_t n, size_t i) {
+    for (; i < n; i++) {
+        if (b[i] == '\n') return i + 1;
+        if (b[i] == '\r') return i + 1 < n && b[i + 1] == '\n' ? i + 2 : i + 1;
+    }
+    return n;
+}
+
+/* every record, as list(csv.reader(file)) gives them */
+static int csv_records(const char *b, size_t n, Csv *c, Problem *p) {
+    c->chars = malloc(n + 1);
+    if (!c->chars) return unreadable(p, "out of memory");
+    for (size_t i = 0; i < n;) {
+        for (size_t end = line_end(b, n, i); i < end; i++)
+            if (csv_char(c, (unsigned char)b[i], p)) return 1;
+        if (csv_char(c, EOL, p)) return 1;
+        if (c->state == START_RECORD && end_record(c, p)) return 1;
+    }
+    /* the file ends inside quotes: the field and its record end there */
+    if (c->state == IN_QUOTED_FIELD) return save_field(c, p) || end_record(c, p);
+    return 0;
+}
+
+static void csv_free(Csv *c) {
+    free(c->chars);
+    free(c->fields);
+    free(c->records);
+}
+
+/* -- read_table's checks ------------------------------------------------------------------------ */
+
+/* field f of the records, stripped */
+static Span stripped(const Csv *c, size_t f) {
+    Span s = c->fields[f];
+    ql_strip(c->chars, &s.at, &s.len);
+    return s;
+}
+
+static int span_is(const Csv *c, Span s, const char *word) {
+    return s.len == strlen(word) && memcmp(c->chars + s.at, word, s.len) == 0;
+}
+
+static int spans_equal(const Csv *c, Span a, Span b) {
+    return a.len == b.len && memcmp(c->chars + a.at, c->chars + b.at, a.len) == 0;
+}
+
+/* not blank (some field not only whitespace) and not a comment (the first field starts with '#') */
+static int kept(const Csv *c, Span r) {
+    int blank = 1;
+    for (size_t f = r.at; f < r.at + r.len; f++) blank = blank && stripped(c, f).len == 0;
+    if (blank) return 0;
+    Span first = stripped(c, r.at);
+    return first.len == 0 || c->chars[first.at] != '#';
+}
+
+static const char *repr(const Csv *c, Span s, char buf[REPR_MAX]) {
+    return ql_repr_str(c->chars + s.at, s.len, buf, REPR_MAX);
+}
+
+static const char *column(int k, char buf[REPR_MAX]) { return ql_repr_str(COLUMNS[k], strlen(COLUMNS[k]), buf, REPR_MAX); }
+
+/* order[k]: the field of COLUMNS[k] in the header record h */
+static int header_order(const Csv *c, Span h, int order[N_COLUMNS], Problem *p) {
+    char names[128], name[REPR_MAX];
+    ql_join(COLUMNS, names, sizeof names);
+    for (size_t f = h.at; f < h.at + h.len; f++) {
+        Span s = stripped(c, f);
+        int k = 0, count = 0;
+        while (COLUMNS[k] && !span_is(c, s, COLUMNS[k])) k++;
+        if (!COLUMNS[k]) return bad(p, "unknown column %s in the header; allowed: %s", repr(c, s, name), names);
+        for (size_t g = h.at; g < h.at + h.len; g++) count += spans_equal(c, s, stripped(c, g));
+        if (count > 1) return bad(p, "column %s appears twice in the header", repr(c, s, name));
+        order[k] = (int)(f - h.at);
+    }
+    for (int k = 0; k < N_COLUMNS; k++) {
+        size_t f = h.at;
+        while (f < h.at + h.len && !span_is(c, stripped(c, f), COLUMNS[k])) f++;
+        if (f == h.at + h.len)
+            return bad(p, "column %s is missing; the header must name %s (any order)", column(k, name), names);
+    }
+    return 0;
+}
+
+/* the row of record r (line `line`) in COLUMNS' order into v */
+static int row_values(const Csv *c, Span r, size_t line, const int order[N_COLUMNS], double *v, Problem *p) {
+    char name[REPR_MAX], text[REPR_MAX], x[QL_REPR_MAX];
+    if (r.len != N_COLUMNS)       /* the header has them all, once each */
+        return bad(p, "line %zu has %zu fields, the header has %d", line, r.len, N_COLUMNS);
+    for (int k = 0; k < N_COLUMNS; k++) {
+        Span s = c->fields[r.at + (size_t)order[k]];
+        if (!ql_parse_float(c->chars + s.at, s.len, &v[k]))
+            return bad(p, "line %zu, column %s: %s is not a number", line, column(k, name),
+                       repr(c, stripped(c, r.at + (size_t)order[k]), text));
+        if (!isfinite(v[k]))
+            return bad(p, "line %zu, column %s: %s is not allowed; values must be finite numbers", line,
+                       column(k, name), ql_repr(v[k], x));
+    }
+    return 0;
+}
+
+static int table_rows(const Csv *c, Table **out, Problem *p) {
+    char names[128], a[QL_REPR_MAX], b[QL_REPR_MAX];
+    size_t r = 0, prev_line = 0;
+    while (r < c->n_records && !kept(c, c->records[r])) r++;
+    if (r == c->n_records)
+        return bad(p, "is empty; it needs a header naming %s", ql_join(COLUMNS, names, sizeof names));
+    int order[N_COLUMNS];
+    if (header_order(c, c->records[r], order, p)) return 1;
+    Table *t = malloc(sizeof *t + (c->n_records - r) * N_COLUMNS * sizeof(double));
+    if (!t) return unreadable(p, "out of memory");
+    t->n = 0;
+    for (r++; r < c->n_records; r++) {
+        if (!kept(c, c->records[r])) continue;
+        double *v = t->v + N_COLUMNS * t->n;
+        int wrong = row_values(c, c->records[r], r + 1, order, v, p);
+        if (!wrong && t->n && !(v[0] > v[-N_COLUMNS]))
+            wrong = bad(p, "line %zu: time %s does not follow %s on line %zu; times must increase strictly", r + 1,
+                        ql_repr(v[0], a), ql_repr(v[-N_COLUMNS], b), prev_line);
+        if (wrong) {
+            free(t);
+            return 1;
+        }
+        t->n++;
+        prev_line = r + 1;
+    }
+    if (!t->n) {
+        free(t);
+        return bad(p, "has a header but no data rows");
+    }
+    *out = t;
+    return 0;
+}
+
+/* read_table: the table of file `given`, or NULL with the problem in text */
+static Table *read_table(const char *given, const char *resources, char *text, size_t size) {
+    Problem p = {given, text, size};
+    size_t n = 0;
+    char *bytes = file_bytes(given, resources, &n, &p);
+    Csv c;
+    memset(&c, 0, sizeof c);
+    Table *t = NULL;
+    if (bytes && !utf8_problem(bytes, n, &p) && !csv_records(bytes, n, &c, &p)) table_rows(&c, &t, &p);
+    csv_free(&c);
+    free(bytes);
+    return t;
+}
+
+/* -- the profiles ------------------------------------------------------------------------------- */
+
+static void paper(double t, double *F, double *M) {
+    F[0] = 0.5 * sin(0.43 * t);
+    F[1] = 0.5 * cos(0.21 * t);
+    F[2] = 0.2 * sin(0.75 * t) - exp(-t);
+    M[0] = 0.2 + 0.45 * sin(3.0 * t);
+    M[1] = 0.3 - 0.65 * cos(1.4 * t);
+    M[2] = 0.05 * sin(2.1 * t);
+}
+
+/* numpy.interp(t, time, column k): linear, the end values held outside */
+static double interp(const Table *tab, double t, int k) {
+    const double *v = tab->v;
+    size_t n = tab->n;
+#define X(j) v[N_COLUMNS * (j)]
+#define Y(j) v[N_COLUMNS * (j) + (size_t)k]
+    if (n == 1) return Y(0);
+    if (isnan(t)) return t;
+    if (t <= X(0)) return Y(0);
+    if (t >= X(n - 1)) return Y(n - 1);
+    size_t lo = 0, hi = n - 1;                    /* X(lo) < t < X(hi) */
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (X(mid) <= t) lo = mid;
+        else hi = mid;
+    }
+    if (X(lo) == t) return Y(lo);
+    double slope = (Y(lo + 1) - Y(lo)) / (X(lo + 1) - X(lo)), y = slope * (t - X(lo)) + Y(lo);
+    if (isnan(y)) {                               /* numpy: if one direction gives nan, try the other */
+        y = slope * (t - X(lo + 1)) + Y(lo + 1);
+        if (isnan(y) && Y(lo) == Y(lo + 1)) y = Y(lo);
+    }
+    return y;
+#undef X
+#undef Y
+}
+
+static void publish(Model *m, double t) {
+    double x[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    if (m->st.profile == PAPER) paper(t, x, x + 3);
+    if (m->st.profile == CONSTANT) {
+        memcpy(x, m->r.const_F, sizeof m->r.const_F);
+        memcpy(x + 3, m->r.const_M, sizeof m->r.const_M);
+    }
+    if (m->st.profile == TABLE)
+        for (int k = 0; k < 6; k++) x[k] = interp(m->extra, t, k + 1);
+    memcpy(m->r.dist_F, x, sizeof m->r.dist_F);
+    memcpy(m->r.dist_M, x + 3, sizeof m->r.dist_M);
+}
+
+/* -- the model ---------------------------------------------------------------------------------- */
+
+/* Disturbance.profile up to the table: const.F, const.M finite (Block.param_vector), a known profile */
+static int check_params(const Model *m, QlProblemFn problem, void *ctx) {
+    int bad_count = 0;
+    char name[16], text[64], x[QL_REPR_MAX];
+    for (int k = 0; k < 6; k++) {
+        double v = k < 3 ? m->r.const_F[k] : m->r.const_M[k - 3];
+        if (isfinite(v)) continue;
+        snprintf(name, sizeof name, "const.%c[%d]", k < 3 ? 'F' : 'M', k % 3 + 1);
+        snprintf(text, sizeof text, "must be a finite number, got %s", ql_repr(v, x));
+        problem(ctx, name, text);
+        bad_count++;
+    }
+    return bad_count + (ql_check_choice(problem, ctx, "profile", "profile ", m->s.profile, PROFILES) < 0);
+}
+
+int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
+    int n = check_params(m, problem, ctx);
+    if (ql_choice(m->s.profile, PROFILES) != TABLE) return n;
+    char text[QL_MESSAGE_MAX];
+    Table *t = read_table(m->s.table_file, m->resources, text, sizeof text);
+    if (t) {
+        free(t);
+        return n;
+    }
+    problem(ctx, "table.file", text);
+    return n + 1;
+}
+
+/* the table of a table profile into extra; a parameter error if it cannot be read */
+static QlStatus load(Model *m) {
+    free(m->extra);
+    m->extra = NULL;
+    if (m->st.profile != TABLE) return QL_OK;
+    char text[QL_MESSAGE_MAX];
+    m->extra = read_table(m->s.table_file, m->resources, text, sizeof text);
+    return m->extra ? QL_OK : ql_parameter_error(m, "table.file", "%s", text);
+}
+
+/* (the table is read twice: by the validation, then for keeps) */
+QlStatus model_setup(Model *m) {
+    if (ql_validate_first(m) != QL_OK) return QL_ERROR;
+    m->st.profile = ql_choice(m->s.profile, PROFILES);
+    QlStatus s = load(m);
+    if (s == QL_OK) publish(m, m->clock);
+    return s;
+}
+
+/* no inputs: the profile at the end of the step */
+QlStatus model_step(Model *m, double t, double h) {
+    publish(m, t + h);
+    return QL_OK;
+}
+
+QlStatus model_evaluate(Model *m) {
+    (void)m;
+    return QL_OK;
+}
+
+/* a state holds values, not the parsed table: read it again from its file */
+QlStatus model_restored(Model *m) { return load(m); }
+
+void model_free(Model *m) {
+    free(m->extra);
+    m->extra = NULL;
+}
