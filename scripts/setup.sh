@@ -2,6 +2,18 @@
 # Creates .venv (if missing) and installs the project with its test extras into it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The native-FMU tests run C hosts: cc, binutils (readelf, nm), valgrind, and cmake for FMPy's
+# `compile`. As root (CI), install whichever is missing from the Debian packages.
+if [ "$(id -u)" = 0 ]; then
+  missing=""
+  for tool in cc:build-essential readelf:binutils valgrind:valgrind cmake:cmake make:make; do
+    command -v "${tool%%:*}" >/dev/null 2>&1 || missing="$missing ${tool#*:}"
+  done
+  if [ -n "$missing" ]; then
+    apt-get update
+    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $missing
+  fi
+fi
 PY=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
