@@ -15,8 +15,8 @@ PLANTS = ("Plant", "PlantReduced")
 CONTROLLERS = ("Reference", "LoadController", "AttitudeController", "Disturbance")
 
 
-def build_fmus(out: Path, names) -> dict[str, Path]:
-    r = subprocess.run([sys.executable, "-m", "fmus.build", "--out", str(out), "--only", *names],
+def build_fmus(out: Path, names, flavour: str = "native") -> dict[str, Path]:
+    r = subprocess.run([sys.executable, "-m", "fmus.build", "--out", str(out), "--flavour", flavour, "--only", *names],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return {n: out / f"{n}.fmu" for n in names}

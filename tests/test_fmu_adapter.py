@@ -1,4 +1,5 @@
-"""The FMU adapter and build, on the toy blocks: validity, exactness, isolation, faults, roll-back."""
+"""The python flavour: the pythonfmu adapter and its build, on the toy blocks (validity, exactness,
+isolation, faults, roll-back). The native FMUs have their own tests (tests/test_native_*.py)."""
 from __future__ import annotations
 
 import gc
@@ -19,9 +20,16 @@ from fmpy.validation import validate_fmu
 
 from components.toys import Gain, Integrator
 from conftest import ROOT, TOYS, build_fmus
-from fmus import adapter, build
+from fmus import adapter
+from fmus import python_build as build
 
 STEP = 0.01
+
+
+@pytest.fixture(scope="module")
+def toy_fmus(tmp_path_factory):
+    """This module's toys are the python flavour's."""
+    return build_fmus(tmp_path_factory.mktemp("python_toys"), TOYS, flavour="python")
 
 
 def u_signal(k: int) -> float:
@@ -222,7 +230,7 @@ def test_fmu_runs_in_a_fresh_process_without_the_repository(toy_fmus, tmp_path):
 def copy_sources(dest):
     """The bundled sources, laid out as in the repository under dest."""
     for rel, path in build.bundle_sources().items():
-        target = dest / ("fmus" if rel == "adapter.py" else "") / rel
+        target = dest / ("fmus" if rel in ("adapter.py", "description.py") else "") / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(path.read_bytes())
     return dest
@@ -232,7 +240,8 @@ def test_fmus_from_different_source_coexist_in_one_process(toy_fmus, tmp_path, o
     src = copy_sources(tmp_path / "src")
     toys = src / "components" / "toys.py"
     toys.write_text(toys.read_text().replace('self.values["x"] += float', 'self.values["x"] += 2.0 * float'))
-    code = f"from pathlib import Path; from fmus.build import build_one; build_one('ToyIntegrator', Path({str(tmp_path)!r}), Path({str(src)!r}))"
+    code = (f"from pathlib import Path; from fmus.build import build_one; build_one('ToyIntegrator', "
+            f"Path({str(tmp_path)!r}), Path({str(src)!r}), flavour='python')")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     old, new = open_fmu(toy_fmus["ToyIntegrator"], "old"), open_fmu(tmp_path / "ToyIntegrator.fmu", "new")
@@ -245,7 +254,7 @@ def test_fmus_from_different_source_coexist_in_one_process(toy_fmus, tmp_path, o
 
 
 def test_build_is_reproducible_and_bundle_names_follow_the_source(toy_fmus, tmp_path):
-    again = build_fmus(tmp_path, ["ToyGain"])["ToyGain"]
+    again = build_fmus(tmp_path, ["ToyGain"], flavour="python")["ToyGain"]
     assert again.read_bytes() == toy_fmus["ToyGain"].read_bytes()
     with zipfile.ZipFile(again) as z:
         names = z.namelist()

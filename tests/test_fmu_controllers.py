@@ -8,7 +8,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import CONTROLLERS
+from conftest import CONTROLLERS, build_fmus
 from fmus import registry
 
 H, STEPS = 2e-3, 150
@@ -88,21 +88,22 @@ def test_fmu_alone_in_fmpy_reproduces_the_block(controller_fmus, open_fmu, name)
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
 
 
-def test_native_kernels_need_no_file_after_loading(controller_fmus):
-    """FMPy's simulate_fmu deletes its extraction folder after each run while Python keeps the FMU's
-    modules: a second run on the native kernel, after one on the numpy kernel (which needed no
-    library), must not look for the deleted files (components/control/kernels.py loads the libraries
-    at import). In a fresh process, so that no earlier test has loaded them."""
+def test_native_kernels_need_no_file_after_loading(tmp_path):
+    """The python flavour: FMPy's simulate_fmu deletes its extraction folder after each run while
+    Python keeps the FMU's modules: a second run on the native kernel, after one on the numpy kernel
+    (which needed no library), must not look for the deleted files (components/control/kernels.py
+    loads the libraries at import). In a fresh process, so that no earlier test has loaded them."""
     import os
     import subprocess
     import sys
     import textwrap
 
+    python_fmus = build_fmus(tmp_path, ("Reference", "AttitudeController"), flavour="python")
     script = textwrap.dedent(f"""
         import os
         from fmpy import simulate_fmu
         for name in ("Reference", "AttitudeController"):
-            path = {str(controller_fmus["Reference"].parent)!r} + "/" + name + ".fmu"
+            path = {str(python_fmus["Reference"].parent)!r} + "/" + name + ".fmu"
             for kernel in ("numpy", "native"):
                 simulate_fmu(path, stop_time=0.01, output_interval=0.002, start_values={{"kernel": kernel}})
                 print(name, kernel, flush=True)

@@ -67,7 +67,7 @@ def test_fmu_reproduces_the_block(plant_fmus, open_fmu, name):
     inst = open_fmu(plant_fmus[name])
     start(inst, block)
     outs = [v.name for v in block.interface.of("output")]
-    assert inst.reals(outs) == [block.get(o) for o in outs]
+    np.testing.assert_allclose(inst.reals(outs), [block.get(o) for o in outs], rtol=1e-12, atol=1e-12)
     got, ref = np.array(run_fmu(inst, block.interface, 0, STEPS)), np.array(run_block(block, 0, STEPS))
     assert np.all(np.isfinite(ref)) and np.ptp(ref[:, outs.index("load.x[3]")]) > 0  # it did move
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)

@@ -165,7 +165,7 @@ def test_every_scenario_runs_to_completion(tmp_path, registered_fmus, path):
 def test_a_bad_parameter_fails_initialisation_and_frees_everything(tmp_path, registered_fmus, fmi_calls):
     r = run_scenario(SCENARIOS / "plant_hover.toml", tmp_path / "bad", ["plant.m_L=-1"], "fmu", registered_fmus)
     assert r.status == "failed"
-    assert r.error.startswith("instance 'plant': fmi2ExitInitializationMode returned fatal at t = 0.0 s: ")
+    assert r.error.startswith("instance 'plant': fmi2ExitInitializationMode returned error at t = 0.0 s: ")
     assert "parameter 'm_L': must be a finite number > 0, got -1.0" in r.error
     assert fmi_calls.instantiated == fmi_calls.freed == ["plant"]
 

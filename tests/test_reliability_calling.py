@@ -1,8 +1,7 @@
-"""FMU calling-sequence errors that tests/test_fmu_adapter.py does not already cover
-(test_calling_sequence_errors_are_statuses_not_crashes there: do_step before initialisation, a
-parameter or an output set after initialisation, getReal of an unknown value reference; and
-test_exception_in_do_step_is_a_logged_discard_and_the_host_survives). Each is an FMI error status
-with a logged message naming what was wrong, never a crash, and the instance keeps working."""
+"""FMU calling-sequence errors of the native FMUs (tests/test_fmu_adapter.py covers the python
+flavour's). Each is an FMI error status with a logged message naming what was wrong, never a crash,
+and the instance keeps working: fmi2Error for a call the FMU refuses, fmi2Discard for a step the
+model rejects."""
 from __future__ import annotations
 
 import gc
@@ -10,7 +9,7 @@ import math
 
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Discard, fmi2Fatal
+from fmpy.fmi2 import fmi2Discard, fmi2Error
 
 STEP = 0.01
 
@@ -38,7 +37,7 @@ def failing(instance, call, *args):
 def test_unknown_or_mistyped_value_references_are_logged_errors(toy_fmus, open_fmu, call, args, says):
     f = open_fmu(toy_fmus["ToyFaulty"])
     status, said = failing(f, getattr(f.fmu, call), *args)
-    assert status == fmi2Fatal and any(says in m for m in said), said  # pythonfmu's only error status
+    assert status == fmi2Error and any(says in m for m in said), said
     gc.collect()
     f.init(fail_time=1.0)  # alive and unharmed
     f.fmu.doStep(0.0, 0.1)
@@ -51,7 +50,7 @@ def test_a_step_size_that_is_not_positive_and_finite_is_refused(toy_fmus, open_f
     f.init(gain=1.0)
     f.set(u=1.0)
     status, said = failing(f, f.fmu.doStep, 0.0, h)
-    assert status == fmi2Discard and said == [f"ToyIntegrator: do_step(t=0.0, h={h!r}) needs a finite time and a "
+    assert status == fmi2Error and said == [f"ToyIntegrator: do_step(t=0.0, h={h!r}) needs a finite time and a "
                                               "finite step size > 0"]
     assert f.get("x") == 0.0  # nothing happened, and the instance still steps
     f.fmu.doStep(0.0, STEP)
@@ -64,7 +63,7 @@ def test_do_step_after_terminate_is_refused(toy_fmus, open_fmu):
     f.fmu.doStep(0.0, STEP)
     f.fmu.terminate()
     status, said = failing(f, f.fmu.doStep, STEP, STEP)
-    assert status == fmi2Discard and said == [f"ToyIntegrator: do_step(t={STEP!r}, h={STEP!r}) after fmi2Terminate"]
+    assert status == fmi2Error and said == [f"ToyIntegrator: do_step(t={STEP!r}, h={STEP!r}) after fmi2Terminate"]
     assert f.get("steps") == 1  # values can still be read after fmi2Terminate
 
 

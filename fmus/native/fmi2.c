@@ -29,6 +29,9 @@
 #define COPY_GUID "guid.txt"              /* an exported copy's own GUID (orchestrator/export) */
 #define STATE_MAGIC 0x51534c31u           /* "QLS1" */
 
+/* How orchestrator/leave.py tells this binary from a pythonfmu one, whose exit-time fault it avoids */
+__attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no Python inside";
+
 typedef enum { MODE_INSTANTIATED, MODE_INITIALIZATION, MODE_STEP, MODE_TERMINATED, MODE_ERROR } Mode;
 static const char *const MODE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated",
                                          "error"};
@@ -434,8 +437,8 @@ static const QlVariable *variable(Instance *c, fmi2ValueReference vr, QlType typ
     }
     const QlVariable *v = &QL_VARIABLES[vr];
     if (v->type != type) {
-        say(c, fmi2Error, "%s.%s failed: %s (value reference %u) is a %s, not a %s", MODEL_IDENTIFIER, where,
-            v->name, (unsigned)vr, TYPE_NAMES[v->type], TYPE_NAMES[type]);
+        say(c, fmi2Error, "%s.%s failed: %s (value reference %u) is not of type %s: it is a %s", MODEL_IDENTIFIER,
+            where, v->name, (unsigned)vr, TYPE_NAMES[type], TYPE_NAMES[v->type]);
         return NULL;
     }
     return v;
