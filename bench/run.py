@@ -17,6 +17,9 @@ alone" section is bench/plant_bench.py's). Sections:
   size       wall time for n = 3, 4, 6, 8 quadrotors, and the fitted exponent of n
   sweep      cases per minute on 1 and 2 processes (orchestrator.sweep_run.run_sweep), parallel efficiency
   profile    cProfile of paper_nominal: top ten functions by cumulative and by own time
+  native     native (C) FMUs against the python flavour (pythonfmu), both built here: Plant.fmu in FMPy
+             per 2 ms step and its fmi2Instantiate; paper_nominal's own 40 s through the native FMUs
+             (real-time factor) and on the direct backend
 Runs are shortened with --set stop_time=... (the scenarios' own 40 s would take minutes per run);
 wall time is that of the whole run_scenario call (instantiation, initialisation, stepping, CSV).
 Runs compared in one ratio are interleaved (a, b, a, b, ...) so slow phases of a shared machine hit both.
@@ -34,6 +37,8 @@ import os
 import platform
 import pstats
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -46,7 +51,8 @@ RESULTS = ROOT / "bench" / "results"
 DOC = ROOT / "docs" / "benchmarks.md"
 SECTION = "## Whole runs"
 SIZES = (3, 4, 6, 8)
-SECTIONS = ("full", "realtime", "kernels", "fmi", "floor", "master", "stiffness", "size", "sweep", "profile")
+SECTIONS = ("full", "realtime", "kernels", "fmi", "floor", "master", "stiffness", "size", "sweep", "profile",
+            "native")
 TARGETS = {"rtf": 10.0, "fmi": 1.15, "master": 1.10, "stiffness": 2.0, "size_exponent": 1.0, "efficiency": 0.85}
 
 
@@ -336,6 +342,140 @@ def profile(args, tmp) -> dict:
             "by_cumulative": top(3, "components/"), "by_own": top(2)}
 
 
+FLAVOURS = ("native", "python")
+NATIVE_SCENARIO_MODELS = ("Plant", "Reference", "LoadController", "AttitudeController")  # paper_nominal's
+
+
+class PlantHost:
+    """Plant.fmu of one flavour in FMPy (fmpy.fmi2.FMU2Slave), extracted once: per round a fresh
+    instance (fmi2Instantiate timed), initialised, then `steps` steps of 2 ms, each setting the four
+    thrusts and getting every output, on value-reference and value arrays built once (as the fmu
+    backend does)."""
+    STEP = 0.002
+
+    def __init__(self, fmu: Path, unzipdir: Path):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        self.md = read_model_description(fmu)
+        self.unzipdir = extract(fmu, unzipdir=unzipdir)
+        by_name = {v.name: v for v in self.md.modelVariables}
+        start = {k: float(by_name[k].start) for k in ("m_L", "m_Q", "g")}
+        self.thrust = start["m_L"] * start["g"] / 4 + start["m_Q"] * start["g"]  # hover, level quadrotors
+        self.inputs = [by_name[f"quad[{j}].f"].valueReference for j in range(1, 5)]
+        self.outputs = [v.valueReference for v in self.md.modelVariables if v.causality == "output"]
+        self.output_names = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        self._in = (fmi2ValueReference * 4)(*self.inputs)
+        self._in_values = fmi2Real * 4
+        self._out = (fmi2ValueReference * len(self.outputs))(*self.outputs)
+        self._out_values = (fmi2Real * len(self.outputs))()
+
+    def round(self, steps: int) -> dict:
+        from fmpy.fmi2 import FMU2Slave
+        fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                        modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="plant")
+        t0 = time.perf_counter()
+        fmu.instantiate()
+        instantiate = time.perf_counter() - t0
+        try:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            comp, set_real, get_real, do_step = fmu.component, fmu.fmi2SetReal, fmu.fmi2GetReal, fmu.fmi2DoStep
+            vin, vout, n_out, out, array = self._in, self._out, len(self.outputs), self._out_values, self._in_values
+            thrusts, h, values = [self.thrust] * 4, self.STEP, None
+            t0 = time.perf_counter()
+            for k in range(steps):
+                set_real(comp, vin, 4, array(*thrusts))
+                do_step(comp, k * h, h, 1)
+                get_real(comp, vout, n_out, out)
+                values = out[:]
+            per_step = (time.perf_counter() - t0) / steps
+            fmu.terminate()
+        finally:
+            fmu.freeInstance()   # also unloads the library
+        return {"per_step_s": per_step, "instantiate_s": instantiate, "outputs": values}
+
+    def timed(self, steps: int) -> dict:
+        """round(), with its per-step time in microseconds as `wall` (what interleaved() collects)."""
+        r = self.round(steps)
+        return {**r, "wall": r["per_step_s"] * 1e6}
+
+
+FIRST_INSTANTIATE = """
+import json, os, sys, time
+from fmpy.fmi2 import FMU2Slave
+guid, unzipdir, identifier = sys.argv[1:4]
+fmu = FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=identifier, instanceName="plant")
+t0 = time.perf_counter()
+fmu.instantiate()
+wall = time.perf_counter() - t0
+fmu.freeInstance()
+print(json.dumps(wall), flush=True)
+os._exit(0)   # no interpreter teardown: pythonfmu's exit-time fault (orchestrator/leave.py)
+"""
+
+
+def first_instantiate(host: PlantHost) -> float:
+    """fmi2Instantiate of the process's first instance, in a fresh Python (FMPy imported, the library
+    loaded, neither timed): what a host pays once, where the python flavour starts its bundle."""
+    r = subprocess.run([sys.executable, "-c", FIRST_INSTANTIATE, host.md.guid, str(host.unzipdir),
+                        host.md.coSimulation.modelIdentifier], capture_output=True, text=True,
+                       cwd=tempfile.gettempdir())
+    if r.returncode:
+        raise RuntimeError(f"first fmi2Instantiate in a fresh process failed ({r.returncode}): {r.stderr.strip()}")
+    return float(r.stdout.split()[-1])
+
+
+def native(args, tmp) -> dict:
+    """The native FMUs (fmus/native_build.py) against the python flavour (pythonfmu), both built here
+    into a folder of this run (the native build comes from its source-hash cache when it has one).
+    (a, b) Plant.fmu in FMPy, rounds interleaved: per 2 ms step and fmi2Instantiate, medians.
+    (c) paper_nominal's own 40 s through the native FMUs (`fmu` backend, our master) and on the direct
+    backend, interleaved: the real-time factor of each and their ratio."""
+    from fmus.build import build_one
+    root = tmp / "native_section"
+    dirs = {f: root / f"fmus_{f}" for f in FLAVOURS}
+    for name in NATIVE_SCENARIO_MODELS:
+        build_one(name, dirs["native"], flavour="native")
+    build_one("Plant", dirs["python"], flavour="python")
+    hosts = {f: PlantHost(dirs[f] / "Plant.fmu", root / f"unzipped_{f}") for f in FLAVOURS}
+    steps = round(args.sim_time / PlantHost.STEP)
+    rounds = max(5, args.repeats)
+    # interleaved() keeps 4 decimals of what the cases return: microseconds and milliseconds here
+    plant = interleaved({f: (lambda h=hosts[f]: h.timed(steps)) for f in FLAVOURS}, rounds)
+    warm = interleaved({f: (lambda h=hosts[f]: h.round(1)["instantiate_s"] * 1e3) for f in FLAVOURS}, rounds)
+    cold = interleaved({f: (lambda h=hosts[f]: first_instantiate(h) * 1e3) for f in FLAVOURS}, rounds)
+    per_step = {f: plant[f]["median"] for f in FLAVOURS}   # us
+    last = {f: np.array(plant[f]["last"]["outputs"]) for f in FLAVOURS}
+    scale = np.maximum(np.abs(last["python"]), 1.0)
+    worst = int(np.argmax(np.abs(last["native"] - last["python"]) / scale))
+    diff = float(np.abs(last["native"] - last["python"])[worst] / scale[worst])
+
+    repeats = max(1, args.repeats // 2)   # as `full`: the scenario's own 40 s per run
+    cases = {b: (lambda b=b: run_once(SCENARIOS / "paper_nominal.toml", [], b, dirs["native"], tmp))
+             for b in ("fmu", "direct")}
+    res = interleaved(cases, repeats)
+    rows = [{"backend": "fmu (native FMUs)" if b == "fmu" else b, "sim_time_s": r["last"]["final_time"],
+             "wall_s": r["median"], "rtf": r["last"]["final_time"] / r["median"], "walls": r["walls"],
+             "step_wall_last": r["last"]["step_wall"]} for b, r in res.items()]
+    return {
+        "plant": {"host": "fmpy.fmi2.FMU2Slave", "step_s": PlantHost.STEP, "steps_per_round": steps,
+                  "rounds": rounds, "thrust_N": hosts["native"].thrust, "outputs": len(hosts["native"].outputs),
+                  "per_step_us": per_step, "per_step_rounds_us": {f: plant[f]["walls"] for f in FLAVOURS},
+                  "ratio": per_step["python"] / per_step["native"],
+                  "last_outputs_max_rel_diff": diff,
+                  "last_outputs_max_rel_diff_at": hosts["native"].output_names[worst] if diff else None},
+        "instantiate": {"rounds": rounds,
+                        "first_in_process_ms": {f: cold[f]["median"] for f in FLAVOURS},
+                        "first_in_process_rounds_ms": {f: cold[f]["walls"] for f in FLAVOURS},
+                        "again_ms": {f: warm[f]["median"] for f in FLAVOURS},
+                        "again_rounds_ms": {f: warm[f]["walls"] for f in FLAVOURS}},
+        "scenario": {"scenario": "paper_nominal", "repeats": repeats, "rows": rows,
+                     "fmu_over_direct": res["fmu"]["median"] / res["direct"]["median"],
+                     "target_rtf": TARGETS["rtf"]},
+    }
+
+
 # -- report -------------------------------------------------------------------------------------
 def verdict(ok: bool) -> str:
     return "met" if ok else "not met"
@@ -374,6 +514,8 @@ def markdown(args, res: dict) -> list[str]:
         lines += ["Stepping time per instance in the last run (s): " + "; ".join(
             f"{r['backend']}: " + ", ".join(f"{k} {v:.2f}" for k, v in r["step_wall_last"].items()) for r in f["rows"])
             + ".", ""]
+    if "native" in res:
+        lines += native_markdown(res["native"])
     if "realtime" in res:
         lines += ["### Real-time factor", ""] + table(
             ["scenario", "backend", "wall (s)", "real-time factor", "target"],
@@ -456,6 +598,40 @@ def markdown(args, res: dict) -> list[str]:
     return lines
 
 
+def native_markdown(n: dict) -> list[str]:
+    p, i, sc = n["plant"], n["instantiate"], n["scenario"]
+    lines = ["### Native FMUs against the python flavour", "",
+             "Both flavours built by this run (`python -m fmus.build`, native and `--flavour python`, the python "
+             "flavour on its default C kernel) into a folder of its own. Plant.fmu in FMPy "
+             f"(`fmpy.fmi2.FMU2Slave`): per {p['step_s'] * 1e3:g} ms step, set the four thrusts "
+             f"(quad[j].f = {p['thrust_N']:.3f} N, hover), fmi2DoStep, get all {p['outputs']} outputs, on arrays "
+             f"built once as the fmu backend does; {p['steps_per_round']} steps per round, a fresh instance each "
+             f"round, median of {p['rounds']} interleaved rounds. fmi2Instantiate: the first one in a fresh "
+             "Python (FMPy imported and the library loaded beforehand, not timed) and again in the same "
+             f"process, medians of {i['rounds']} interleaved.", ""]
+    lines += table(["Plant.fmu in FMPy", "native", "python flavour", "python / native"],
+                   [["us per 2 ms step", f"{p['per_step_us']['native']:.1f}", f"{p['per_step_us']['python']:.1f}",
+                     f"{p['ratio']:.1f}"],
+                    ["fmi2Instantiate, first in a process (ms)", f"{i['first_in_process_ms']['native']:.3f}",
+                     f"{i['first_in_process_ms']['python']:.1f}",
+                     f"{i['first_in_process_ms']['python'] / i['first_in_process_ms']['native']:.0f}"],
+                    ["fmi2Instantiate, again (ms)", f"{i['again_ms']['native']:.3f}", f"{i['again_ms']['python']:.1f}",
+                     f"{i['again_ms']['python'] / i['again_ms']['native']:.0f}"]])
+    diff = p["last_outputs_max_rel_diff"]
+    lines += ["After the last round the two flavours' outputs are " + (
+        "identical, every bit." if diff == 0 else
+        f"within {diff:.1e} of each value's magnitude (at least 1; largest at {p['last_outputs_max_rel_diff_at']})."), ""]
+    lines += [f"paper_nominal unchanged (its 40 s), our master, median of {sc['repeats']}, interleaved: the fmu "
+              "backend on the native FMUs built above, and the direct backend.", ""]
+    lines += table(["backend", "simulated (s)", "wall (s)", "real-time factor", "target"],
+                   [[r["backend"], f"{r['sim_time_s']:g}", f"{r['wall_s']:.2f}", f"{r['rtf']:.2f}",
+                     f">= {sc['target_rtf']:g}: {verdict(r['rtf'] >= sc['target_rtf'])}"] for r in sc["rows"]])
+    lines += [f"fmu (native) / direct: {sc['fmu_over_direct']:.3f}. Stepping time per instance in the last run (s): "
+              + "; ".join(f"{r['backend']}: " + ", ".join(f"{k} {v:.2f}" for k, v in r["step_wall_last"].items())
+                          for r in sc["rows"]) + ".", ""]
+    return lines
+
+
 def write_doc(lines: list[str]) -> None:
     text = DOC.read_text() if DOC.exists() else "# Benchmarks\n\n"
     start = text.find(SECTION)
@@ -514,4 +690,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from orchestrator.leave import entry   # os._exit after FMU binaries were loaded (pythonfmu's exit fault)
+    entry(main)
