@@ -21,6 +21,21 @@ def oracle(name: str, kernel: str, **parameters):
     return b
 
 
+def native_fixtures(name: str):
+    """(fmu_path, native) fixtures for a test module of the native FMU `name`: its FMU built once per
+    module, and native(start_time, **parameters), an instance in Initialization Mode."""
+    @pytest.fixture(scope="module")
+    def fmu_path(tmp_path_factory):
+        from fmus.build import build_one
+        return build_one(name, tmp_path_factory.mktemp(f"native_{name}"))
+
+    @pytest.fixture
+    def native(fmu_path, open_fmu):
+        return lambda start_time=0.0, **parameters: initializing(open_fmu, fmu_path, start_time, **parameters)
+
+    return fmu_path, native
+
+
 def initializing(open_fmu, fmu_path, start_time: float = 0.0, **parameters):
     """An instance of the FMU in Initialization Mode with these parameters."""
     inst = open_fmu(fmu_path, "native")

@@ -19,7 +19,7 @@ from components.control.attitude_native import ROTATION_FLAG_TOL
 from components.errors import NumericalError
 from components.interface import mat, vec
 from components.manifold import MANIFOLD_TOL, expm_so3
-from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, initializing, oracle
+from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
 from test_control_attitude_native import COND_MAX, HOVER, OFF, OUTPUTS, TOL, conditioning, deviations, heading, \
     scaled, sequence
 from test_control_attitude_native import run as run_numpy
@@ -28,16 +28,7 @@ NAME = "AttitudeController"
 FMI_WARNING = 1
 
 
-@pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
-    from fmus.build import build_one
-    return build_one(NAME, tmp_path_factory.mktemp("native_attitude"))
-
-
-@pytest.fixture
-def native(fmu_path, open_fmu):
-    """native(start_time, **parameters): an instance in Initialization Mode with these parameters."""
-    return lambda start_time=0.0, **parameters: initializing(open_fmu, fmu_path, start_time, **parameters)
+fmu_path, native = native_fixtures(NAME)
 
 
 def inputs(u, R, Om) -> dict:

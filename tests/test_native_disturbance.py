@@ -13,7 +13,7 @@ import pytest
 from components.control.disturbance import Disturbance
 from components.errors import ParameterError
 from components.interface import vec
-from native_oracle import fmu_error, initializing
+from native_oracle import fmu_error, native_fixtures
 from test_disturbance import BAD_TABLES, HEADER
 
 NAME = "Disturbance"
@@ -21,16 +21,7 @@ OUT = vec("dist.F") + vec("dist.M")
 NAN, INF = float("nan"), float("inf")
 
 
-@pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
-    from fmus.build import build_one
-    return build_one(NAME, tmp_path_factory.mktemp("native_disturbance"))
-
-
-@pytest.fixture
-def native(fmu_path, open_fmu):
-    """native(start_time, **parameters): an instance in Initialization Mode with these parameters."""
-    return lambda start_time=0.0, **parameters: initializing(open_fmu, fmu_path, start_time, **parameters)
+fmu_path, native = native_fixtures(NAME)
 
 
 def block(**parameters) -> Disturbance:

@@ -25,7 +25,7 @@ from components.control.load_block import OUTPUTS, LoadController, _names
 from components.errors import NumericalError
 from components.interface import mat, vec
 from components.manifold import expm_so3
-from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, initializing, oracle
+from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
 from test_control_load_native import RTOL, SCENARIO_GAINS, random_inputs
 
 NAME = "LoadController"
@@ -37,16 +37,7 @@ STEP = 1e-3
 TILTED_J = {"J_L[1,2]": 0.05 + 2e-10, "J_L[2,1]": 0.05, "J_L[1,3]": -0.02, "J_L[3,1]": -0.02}
 
 
-@pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
-    from fmus.build import build_one
-    return build_one(NAME, tmp_path_factory.mktemp("native_load_controller"))
-
-
-@pytest.fixture
-def native(fmu_path, open_fmu):
-    """native(**parameters): an instance in Initialization Mode with these parameters (start time 0)."""
-    return lambda **parameters: initializing(open_fmu, fmu_path, 0.0, **parameters)
+fmu_path, native = native_fixtures(NAME)
 
 
 def block(kernel: str, **parameters) -> LoadController:

@@ -15,23 +15,14 @@ import pytest
 
 from components.control.reference import Reference
 from components.errors import ParameterError
-from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, initializing, oracle
+from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
 from test_reference import GROUPS, TOL, U, random_trajectory, scales
 
 NAME = "Reference"
 OUT_NAMES = [v.name for v in Reference.interface.of("output")]
 
 
-@pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
-    from fmus.build import build_one
-    return build_one(NAME, tmp_path_factory.mktemp("native_reference"))
-
-
-@pytest.fixture
-def native(fmu_path, open_fmu):
-    """native(start_time, **parameters): an instance in Initialization Mode with these parameters."""
-    return lambda start_time=0.0, **parameters: initializing(open_fmu, fmu_path, start_time, **parameters)
+fmu_path, native = native_fixtures(NAME)
 
 
 def block(kernel: str, **parameters) -> Reference:

@@ -32,6 +32,11 @@
 /* How orchestrator/leave.py tells this binary from a pythonfmu one, whose exit-time fault it avoids */
 __attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no Python inside";
 
+/* the arrays of the non-Real types (the layout's slots index them) */
+#define INTEGERS(m) ((int *)&(m)->i)
+#define BOOLEANS(m) ((int *)&(m)->b)
+#define STRINGS(m) ((char (*)[QL_STRING_MAX])&(m)->s)
+
 typedef enum { MODE_INSTANTIATED, MODE_INITIALIZATION, MODE_STEP, MODE_TERMINATED, MODE_ERROR } Mode;
 static const char *const MODE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated",
                                          "error"};
@@ -112,16 +117,13 @@ static fmi2Status not_now(Instance *c, const char *call) {
 /* -- start values ------------------------------------------------------------------------------- */
 
 static void reset_values(Model *m) {
-    double *r = QL_REALS(m);
-    int *i = (int *)&m->i, *b = (int *)&m->b;
-    char (*s)[QL_STRING_MAX] = (char (*)[QL_STRING_MAX])&m->s;
     for (int vr = 0; vr < N_VARIABLES; vr++) {
         const QlVariable *v = &QL_VARIABLES[vr];
         switch (v->type) {
-            case QL_REAL: r[v->slot] = v->start; break;
-            case QL_INTEGER: i[v->slot] = (int)v->start; break;
-            case QL_BOOLEAN: b[v->slot] = v->start != 0.0; break;
-            case QL_STRING: snprintf(s[v->slot], QL_STRING_MAX, "%s", v->start_string); break;
+            case QL_REAL: QL_REALS(m)[v->slot] = v->start; break;
+            case QL_INTEGER: INTEGERS(m)[v->slot] = (int)v->start; break;
+            case QL_BOOLEAN: BOOLEANS(m)[v->slot] = v->start != 0.0; break;
+            case QL_STRING: snprintf(STRINGS(m)[v->slot], QL_STRING_MAX, "%s", v->start_string); break;
         }
     }
 }
@@ -197,7 +199,7 @@ static int json_value(Json *j, Model *m, const QlVariable *v) {
     if (v->causality == QL_OUTPUT) { j->error = "an output has no start value"; return 0; }
     if (*j->p == '"') {
         if (v->type != QL_STRING) { j->error = "a string is given for a variable that is not a String"; return 0; }
-        return json_string(j, ((char (*)[QL_STRING_MAX])&m->s)[v->slot], QL_STRING_MAX);
+        return json_string(j, STRINGS(m)[v->slot], QL_STRING_MAX);
     }
     double x;
     if (starts_with(j->p, "true") || starts_with(j->p, "false")) {
@@ -219,8 +221,8 @@ static int json_value(Json *j, Model *m, const QlVariable *v) {
         case QL_REAL: QL_REALS(m)[v->slot] = x; return 1;
         case QL_INTEGER:
             if (!(x == floor(x) && fabs(x) < 2147483648.0)) { j->error = "an Integer needs a whole number"; return 0; }
-            ((int *)&m->i)[v->slot] = (int)x; return 1;
-        case QL_BOOLEAN: ((int *)&m->b)[v->slot] = x != 0.0; return 1;
+            INTEGERS(m)[v->slot] = (int)x; return 1;
+        case QL_BOOLEAN: BOOLEANS(m)[v->slot] = x != 0.0; return 1;
         default: j->error = "a String needs a quoted value"; return 0;
     }
 }
@@ -507,96 +509,87 @@ static Model *source(Instance *c, const QlVariable *v, const char *where) {
     return &c->m;
 }
 
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    Instance *c = comp;
+/* element k of an FMI value array of v's type, from or into m */
+static void copy_out(const Model *m, const QlVariable *v, void *values, size_t k) {
+    switch (v->type) {
+        case QL_REAL: ((fmi2Real *)values)[k] = QL_REALS(m)[v->slot]; break;
+        case QL_INTEGER: ((fmi2Integer *)values)[k] = INTEGERS(m)[v->slot]; break;
+        case QL_BOOLEAN: ((fmi2Boolean *)values)[k] = BOOLEANS(m)[v->slot] ? fmi2True : fmi2False; break;
+        case QL_STRING: ((fmi2String *)values)[k] = STRINGS(m)[v->slot]; break;
+    }
+}
+
+static int copy_in(Instance *c, const QlVariable *v, const void *values, size_t k) {
+    Model *m = &c->m;
+    switch (v->type) {
+        case QL_REAL: QL_REALS(m)[v->slot] = ((const fmi2Real *)values)[k]; break;
+        case QL_INTEGER: INTEGERS(m)[v->slot] = ((const fmi2Integer *)values)[k]; break;
+        case QL_BOOLEAN: BOOLEANS(m)[v->slot] = ((const fmi2Boolean *)values)[k] != fmi2False; break;
+        case QL_STRING: {
+            const char *text = ((const fmi2String *)values)[k] ? ((const fmi2String *)values)[k] : "";
+            if (strlen(text) >= QL_STRING_MAX) {
+                say(c, fmi2Error, "%s.set_string failed: ParameterError: parameter '%s': at most %d bytes, got %zu",
+                    MODEL_IDENTIFIER, v->name, QL_STRING_MAX - 1, strlen(text));
+                return 0;
+            }
+            strcpy(STRINGS(m)[v->slot], text);
+            break;
+        }
+    }
+    return 1;
+}
+
+static fmi2Status get_values(Instance *c, const fmi2ValueReference vr[], size_t n, QlType type, const char *where,
+                             void *values) {
     for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_REAL, "get_real");
-        Model *m = v ? source(c, v, "get_real") : NULL;
+        const QlVariable *v = variable(c, vr[k], type, where);
+        Model *m = v ? source(c, v, where) : NULL;
         if (!m) return fmi2Error;
-        value[k] = QL_REALS(m)[v->slot];
+        copy_out(m, v, values, k);
     }
     return fmi2OK;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
-    Instance *c = comp;
+static fmi2Status set_values(Instance *c, const fmi2ValueReference vr[], size_t n, QlType type, const char *where,
+                             const void *values) {
     for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_INTEGER, "get_integer");
-        Model *m = v ? source(c, v, "get_integer") : NULL;
-        if (!m) return fmi2Error;
-        value[k] = ((int *)&m->i)[v->slot];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
-    Instance *c = comp;
-    for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_BOOLEAN, "get_boolean");
-        Model *m = v ? source(c, v, "get_boolean") : NULL;
-        if (!m) return fmi2Error;
-        value[k] = ((int *)&m->b)[v->slot] ? fmi2True : fmi2False;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
-    Instance *c = comp;
-    for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_STRING, "get_string");
-        Model *m = v ? source(c, v, "get_string") : NULL;
-        if (!m) return fmi2Error;
-        value[k] = ((char (*)[QL_STRING_MAX])&m->s)[v->slot];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    Instance *c = comp;
-    for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_REAL, "set_real");
-        if (!v || !settable(c, v, "set_real")) return fmi2Error;
-        QL_REALS(&c->m)[v->slot] = value[k];
+        const QlVariable *v = variable(c, vr[k], type, where);
+        if (!v || !settable(c, v, where) || !copy_in(c, v, values, k)) return fmi2Error;
         changed(c, v);
     }
     return fmi2OK;
 }
 
-fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
-    Instance *c = comp;
-    for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_INTEGER, "set_integer");
-        if (!v || !settable(c, v, "set_integer")) return fmi2Error;
-        ((int *)&c->m.i)[v->slot] = value[k];
-        changed(c, v);
-    }
-    return fmi2OK;
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    return get_values(c, vr, n, QL_REAL, "get_real", value);
 }
 
-fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
-    Instance *c = comp;
-    for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_BOOLEAN, "set_boolean");
-        if (!v || !settable(c, v, "set_boolean")) return fmi2Error;
-        ((int *)&c->m.b)[v->slot] = value[k] != fmi2False;
-        changed(c, v);
-    }
-    return fmi2OK;
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
+    return get_values(c, vr, n, QL_INTEGER, "get_integer", value);
 }
 
-fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    Instance *c = comp;
-    for (size_t k = 0; k < n; k++) {
-        const QlVariable *v = variable(c, vr[k], QL_STRING, "set_string");
-        if (!v || !settable(c, v, "set_string")) return fmi2Error;
-        const char *text = value[k] ? value[k] : "";
-        if (strlen(text) >= QL_STRING_MAX)
-            return say(c, fmi2Error, "%s.set_string failed: ParameterError: parameter '%s': at most %d bytes, "
-                       "got %zu", MODEL_IDENTIFIER, v->name, QL_STRING_MAX - 1, strlen(text));
-        strcpy(((char (*)[QL_STRING_MAX])&c->m.s)[v->slot], text);
-        changed(c, v);
-    }
-    return fmi2OK;
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
+    return get_values(c, vr, n, QL_BOOLEAN, "get_boolean", value);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
+    return get_values(c, vr, n, QL_STRING, "get_string", value);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    return set_values(c, vr, n, QL_REAL, "set_real", value);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
+    return set_values(c, vr, n, QL_INTEGER, "set_integer", value);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
+    return set_values(c, vr, n, QL_BOOLEAN, "set_boolean", value);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
+    return set_values(c, vr, n, QL_STRING, "set_string", value);
 }
 
 /* -- stepping ------------------------------------------------------------------------------------- */
