@@ -66,3 +66,18 @@ def assert_refused_alike(name: str, inst, parameters: dict) -> None:
 def assert_numpy_refused(name: str, inst) -> None:
     assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
         f"{name}.exit_initialization_mode failed: ParameterError: {NUMPY_REFUSED}"
+
+
+def assert_state_reruns(inst, saved, fmu_path, open_fmu, run) -> list:
+    """run(instance) from `saved` gives the same values again: restored into inst, and deserialized into
+    a fresh instance. Frees `saved`; returns the first run's values."""
+    first = run(inst)
+    inst.fmu.setFMUstate(saved)
+    assert run(inst) == first
+    serialized = inst.fmu.serializeFMUstate(saved)
+    inst.fmu.freeFMUstate(saved)
+    twin = open_fmu(fmu_path, "twin")
+    twin.fmu.setFMUstate(twin.fmu.deSerializeFMUstate(serialized))
+    assert run(twin) == first
+    return first
+

@@ -19,7 +19,7 @@ from components.control.attitude_native import ROTATION_FLAG_TOL
 from components.errors import NumericalError
 from components.interface import mat, vec
 from components.manifold import MANIFOLD_TOL, expm_so3
-from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
+from native_oracle import assert_numpy_refused, assert_refused_alike, assert_state_reruns, fmu_error, native_fixtures, oracle
 from test_control_attitude_native import COND_MAX, HOVER, OFF, OUTPUTS, TOL, conditioning, deviations, heading, \
     scaled, sequence
 from test_control_attitude_native import run as run_numpy
@@ -270,15 +270,8 @@ def test_the_differentiator_memory_survives_a_state_round_trip(native, fmu_path,
             target_step(target, k * 1e-3, 1e-3)
             out.append(outputs(target))
         return out
-    first = drive(inst)
-    assert first == drive(b)
-    inst.fmu.setFMUstate(saved)
-    assert drive(inst) == first
-    serialized = inst.fmu.serializeFMUstate(saved)
-    inst.fmu.freeFMUstate(saved)
-    twin = open_fmu(fmu_path, "twin")
-    twin.fmu.setFMUstate(twin.fmu.deSerializeFMUstate(serialized))
-    assert drive(twin) == first
+    first = assert_state_reruns(inst, saved, fmu_path, open_fmu, drive)
+    assert drive(b) == first
     b.set_state(state)
     assert drive(b) == first
     fresh, _ = pair(native, **params)

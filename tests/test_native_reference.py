@@ -15,7 +15,7 @@ import pytest
 
 from components.control.reference import Reference
 from components.errors import ParameterError
-from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
+from native_oracle import assert_numpy_refused, assert_refused_alike, assert_state_reruns, fmu_error, native_fixtures, oracle
 from test_reference import GROUPS, TOL, U, random_trajectory, scales
 
 NAME = "Reference"
@@ -143,12 +143,5 @@ def test_a_restored_state_reruns_exactly(native, fmu_path, open_fmu):
             target.fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
             out.append(target.reals(OUT_NAMES))
         return out
-    first = run(inst)
-    inst.fmu.setFMUstate(saved)
-    assert run(inst) == first
-    serialized = inst.fmu.serializeFMUstate(saved)
-    inst.fmu.freeFMUstate(saved)
-    twin = open_fmu(fmu_path, "twin")
-    twin.fmu.setFMUstate(twin.fmu.deSerializeFMUstate(serialized))
-    assert run(twin) == first
+    first = assert_state_reruns(inst, saved, fmu_path, open_fmu, run)
     assert len({tuple(x) for x in first}) == 5          # the trajectory moved
