@@ -27,9 +27,7 @@ Runs compared in one ratio are interleaved (a, b, a, b, ...) so slow phases of a
 from __future__ import annotations
 
 import argparse
-import contextlib
 import cProfile
-import dataclasses
 import io
 import json
 import math
@@ -44,6 +42,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from fmus.registry import model_name
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -204,11 +204,11 @@ fmu_dir = "."
 model = "Reference"
 parameters = {{ trajectory = "paper", ramp_time = 5.0, ramp_from_point = true, ramp_from = [1.5, 2.5, 2.5] }}
 [instances.plant]
-model = "Plant_n{n}"
+model = "{plant}"
 parameters = {{ "init.load.x" = [1.5, 2.5, 2.5] }}
 inputs = {{ "dist.*" = 0.0 }}
 [instances.ctrl]
-model = "LoadController_n{n}"
+model = "{ctrl}"
 parameters = {{ k_x = 20.0, k_v = 20.0, k_R = 20.0, k_Omega = 20.0, k_q = 900.0, k_omega = 60.0 }}
 {att}
 [record]
@@ -217,41 +217,14 @@ variables = ["plant.load.x[*]", "plant.cable[*].tension", "ctrl.ctrl.e_x[*]", "c
 """
 
 
-def sized_block(kind: str, n: int):
-    """An n-quadrotor Plant or LoadController whose model is named `<kind>_n<n>` (the direct
-    backend makes an instance's block from its model name)."""
-    from components.control.load_block import LoadController
-    from components.plant.block import ElasticPlant
-    block = {"Plant": ElasticPlant, "LoadController": LoadController}[kind](n=n)
-    block.interface = dataclasses.replace(block.interface, model_name=f"{kind}_n{n}")
-    return block
-
-
-@contextlib.contextmanager
-def sized_models(sizes):
-    """Plant_n<n> and LoadController_n<n> in the in-process registry, for the direct backend only:
-    the built FMUs are for n = 4 (fmus/registry.py), and the bench builds no others."""
-    from fmus.registry import FMUS
-    added = {}
-    for n in sizes:
-        for kind in ("Plant", "LoadController"):
-            added[f"{kind}_n{n}"] = ("bench.run:sized_block", {"kind": kind, "n": n})
-    FMUS.update(added)
-    try:
-        yield
-    finally:
-        for k in added:
-            FMUS.pop(k, None)
-
-
 def size(args, tmp) -> dict:
     paths = {}
     for n in SIZES:
         att = "".join(f'[instances.att{j}]\nmodel = "AttitudeController"\nindex = {j}\n' for j in range(1, n + 1))
         paths[n] = tmp / f"sized_{n}.toml"
-        paths[n].write_text(SIZED.format(n=n, stop=args.sim_time, att=att))
-    with sized_models(SIZES):
-        res = interleaved({n: (lambda p=p: run_once(p, [], "direct", None, tmp)) for n, p in paths.items()}, args.repeats)
+        paths[n].write_text(SIZED.format(n=n, stop=args.sim_time, att=att, plant=model_name("Plant", n),
+                                         ctrl=model_name("LoadController", n)))
+    res = interleaved({n: (lambda p=p: run_once(p, [], "direct", None, tmp)) for n, p in paths.items()}, args.repeats)
     walls = [res[n]["median"] for n in SIZES]
     exponent = float(np.polyfit(np.log(SIZES), np.log(walls), 1)[0])
     parts = {}

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .registry import FMUS
+from .registry import FMUS, QUADROTOR_MODELS, known
 
 FLAVOURS = ("native", "python")
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,11 +31,15 @@ def build_one(name: str, out: Path, root: Path = ROOT, flavour: str = "native") 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m fmus.build", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="directory for the .fmu files")
-    ap.add_argument("--only", nargs="+", choices=sorted(FMUS), metavar="NAME",
-                    help=f"build only these (default: all of {', '.join(FMUS)})")
+    ap.add_argument("--only", nargs="+", metavar="NAME",
+                    help=f"build only these (default: all of {', '.join(FMUS)}; also <model>_n3 .. _n8 of "
+                         f"{', '.join(QUADROTOR_MODELS)} for 3 to 8 quadrotors)")
     ap.add_argument("--flavour", choices=FLAVOURS, default="native",
                     help="native: C model, no Python needed (default); python: pythonfmu around the Python block")
     args = ap.parse_args(argv)
+    unknown = [n for n in args.only or () if not known(n)]
+    if unknown:
+        ap.error(f"--only: no FMU named {', '.join(unknown)}; registered: {', '.join(FMUS)}")
     args.out.mkdir(parents=True, exist_ok=True)
     failed = []
     for name in args.only or FMUS:

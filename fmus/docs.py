@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .registry import FMUS, make_block
+from .registry import FMUS, entry, make_block
 
 
 def _cell(x) -> str:
@@ -23,7 +23,7 @@ def _cell(x) -> str:
 
 def table(name: str) -> str:
     iface = make_block(name).interface
-    target, kwargs = FMUS[name]
+    target, kwargs = entry(name).block, entry(name).kwargs
     lines = [f"## {name}", "",
              f"{iface.description} Block `{target}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())})`; "
              f"{'direct feedthrough' if iface.feedthrough else 'no direct feedthrough'}; "

@@ -29,7 +29,7 @@ from components.native import NativeUnavailable, cache_dir, compiler
 from .archive import write_zip
 from .description import model_description
 from .layout import header, layout
-from .registry import FMUS, NATIVE, make_block
+from .registry import entry, make_block
 
 ROOT = Path(__file__).resolve().parents[1]
 CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-fast-math", "-ffp-contract=off",
@@ -72,9 +72,10 @@ def library_suffix() -> str:
 
 def source_files(name: str, root: Path = ROOT) -> dict[str, bytes]:
     """sources/ of the FMU `name` (file name -> bytes), the generated layout included."""
-    if name not in NATIVE:
-        raise KeyError(f"{name} has no native model in fmus.registry.NATIVE")
-    model, defines, links = NATIVE[name]
+    e = entry(name)
+    if e.native is None:
+        raise KeyError(f"{name} has no native model in fmus/registry.py")
+    model, defines, links = e.native.model, e.native.defines, e.native.links
     native = root / "components" / "native"
     files = [root / "fmus" / "native" / "fmi2.c", native / "models" / f"{model}.c",
              *(native / rel for rel in COMMON + links)]
@@ -86,7 +87,7 @@ def source_files(name: str, root: Path = ROOT) -> dict[str, bytes]:
             raise ValueError(f"two source files are named {file}: sources/ is flat")
         out[file] = path.read_bytes()
     block = make_block(name)
-    text = header(layout(block.interface, FMUS[name][1].get("n")), f"{model}.h")
+    text = header(layout(block.interface, e.kwargs.get("n")), f"{model}.h")
     h = hashlib.sha256(repr((CFLAGS, defines)).encode())
     for file in sorted(out):
         h.update(file.encode() + b"\0" + out[file] + b"\0")

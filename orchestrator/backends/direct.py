@@ -10,8 +10,8 @@ class DirectBackend:
         self.scenario = scenario
 
     def model(self, name: str, key: str) -> ModelInfo:
-        from fmus.registry import FMUS, make_block
-        if name not in FMUS:
+        from fmus.registry import FMUS, known, make_block
+        if not known(name):
             raise ScenarioError(self.scenario.where(), key, f"unknown model '{name}'; registered: {', '.join(FMUS)}")
         return from_interface(make_block(name).interface)
 
