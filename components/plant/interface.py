@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import native
 from ..interface import Interface, Variable, mat, variables, vec
-from .params import PlantParams, default_attachments
+from .params import BOX_SIZE, PlantParams, default_attachments
 
 I3 = np.eye(3).ravel().tolist()
 
@@ -56,6 +56,9 @@ def _parameters(n: int, reduced: bool) -> list[Variable]:
     p = [
         Variable("m_L", "parameter", d.m_L, "kg", "load mass"),
         *variables(mat("J_L"), "parameter", d.J_L.ravel().tolist(), "kg.m2", "load inertia (body frame)"),
+        *variables(vec("load.size"), "parameter", list(BOX_SIZE), "m",
+                   "edges of the load's box along body x, y, z: for drawing it (quadload animate); "
+                   "the dynamics use m_L and J_L only"),
         Variable("m_Q", "parameter", d.m_Q, "kg", "quadrotor mass"),
         *variables(mat("J_Q"), "parameter", d.J_Q.ravel().tolist(), "kg.m2", "quadrotor inertia (body frame)"),
         Variable("L", "parameter", d.L, "m", "cable rest length"),

@@ -25,6 +25,8 @@ from ..manifold import hat
 PAPER_J_L = np.diag([1.04, 5.0, 4.04])
 PAPER_ATTACHMENTS = np.array([[0.5, 1.0, 0.1], [0.5, -1.0, 0.1], [-0.5, -1.0, 0.1], [-0.5, 1.0, 0.1]])
 DEFAULT_J_Q = np.diag([0.006, 0.006, 0.012])
+# The paper's load: a 2 x 1 x 0.2 m box, long side along body y (where the attachment points are)
+BOX_SIZE = (1.0, 2.0, 0.2)
 KBAR = 1.0
 EPS_DEFAULT = 0.01
 
@@ -108,9 +110,9 @@ class PlantParams:
 
     @classmethod
     def box(cls, n: int = 4, **kw) -> "PlantParams":
-        """The paper's 2 kg, 2 x 1 x 0.2 m box with its long side along y."""
+        """The paper's 2 kg, 2 x 1 x 0.2 m box with its long side along y (edges BOX_SIZE)."""
         m_L = kw.pop("m_L", 2.0)
-        return cls(m_L=m_L, J_L=box_inertia(m_L, 1.0, 2.0, 0.2), r=default_attachments(n), **kw)
+        return cls(m_L=m_L, J_L=box_inertia(m_L, *BOX_SIZE), r=default_attachments(n), **kw)
 
     def with_(self, **kw) -> "PlantParams":
         return replace(self, **kw)
