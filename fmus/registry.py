@@ -52,6 +52,11 @@ def register(name: str, block: str, kwargs: dict | None = None, native: NativeMo
     return _BASE[name]
 
 
+def unregister(name: str) -> None:
+    """Remove an FMU that `register` added (tests register blocks of their own)."""
+    del _BASE[name]
+
+
 register("ToyIntegrator", "components.toys:Integrator", native=NativeModel("toys", ("TOY_INTEGRATOR",)))
 register("ToyGain", "components.toys:Gain", native=NativeModel("toys", ("TOY_GAIN",)))
 register("ToyFaulty", "components.toys:Faulty", native=NativeModel("toys", ("TOY_FAULTY",)))

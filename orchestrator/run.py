@@ -111,7 +111,7 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
     slaves, master, status, error = {}, None, "failed", None
     try:
         for inst in structure.instances:
-            slaves[inst.name] = host.instantiate(inst.model, inst.name)
+            slaves[inst.name] = host.instantiate(inst.model, inst.name, inst.values)
         master = Master(structure, slaves, observers, [Overrides(structure.overrides)], on_warning)
         master.initialize()
         master.run()

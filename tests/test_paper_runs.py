@@ -3,12 +3,11 @@
 Nominal: the MSE per axis must be within a factor 1.5 of the paper's (0.036, 0.051, 0.086).
 Disturbed: the MSE is reported beside the paper's (0.0398, 0.0804, 0.1048), not matched; what
 Theorem 2 claims is checked instead: after the transient the error stays bounded and does not grow.
-Same physics: paper_nominal and multirate_default through the native FMUs agree with the direct
-backend (the Python blocks on their compiled kernels, set up in numpy) to 1e-12 of each column's scale.
+Same physics: paper_nominal and multirate_default through the native FMUs and on the direct backend
+write the same bytes.
 """
 from __future__ import annotations
 
-import numpy as np
 import pytest
 from fmpy.util import read_csv
 
@@ -45,21 +44,12 @@ def test_disturbed_error_is_ultimately_bounded(runs):
         assert late < 0.02 * 3.4                   # below 2 % of the 3.4 m initial error
 
 
-@pytest.mark.parametrize("name", ["paper_nominal", pytest.param("multirate_default", marks=pytest.mark.xfail(
-    strict=True, reason="measured 3.3e-12 of scale on plant.cable[2].tension and 1.4e-12 on ctrl.u: the stiff "
-    "cables (k = 1e4 N/m) turn one ulp of a 5 m position into ~1e-11 N; byte identity comes when the direct "
-    "backend runs the same C models"))])
-def test_native_fmus_agree_with_the_direct_backend_over_40_s(tmp_path, registered_fmus, runs, name):
-    """The two differ only where the set-up differs (eigen-decompositions, the allocation's pseudo-
-    inverse: numpy's LAPACK there, the C model's own here), by rounding; the closed loop is stable,
-    so those 1e-16 stay below 1e-12 of each signal's scale over the 40 s."""
+@pytest.mark.parametrize("name", ["paper_nominal", "multirate_default"])
+def test_native_fmus_and_the_direct_backend_write_the_same_bytes_over_40_s(tmp_path, registered_fmus, runs, name):
+    """Both run the same C models (the direct backend the build cache's binaries, in this process)."""
     fmu = runs[name].csv if name in runs else run_scenario(SCENARIOS / f"{name}.toml", tmp_path / "fmu", (), "fmu",
                                                            registered_fmus).csv
     direct = run_scenario(SCENARIOS / f"{name}.toml", tmp_path / "direct", (), "direct", registered_fmus)
     assert direct.status == "ok", direct.error
-    a, b = read_csv(fmu), read_csv(direct.csv)
-    assert a.dtype.names == b.dtype.names and len(a) == len(b) and a["time"][-1] == 40.0
-    worst = max((float(np.max(np.abs(a[c] - b[c]))) / max(1.0, float(np.max(np.abs(b[c])))), c)
-                for c in a.dtype.names)
-    assert worst[0] <= 1e-12, worst
-
+    assert read_csv(fmu)["time"][-1] == 40.0
+    assert direct.csv.read_bytes() == fmu.read_bytes()

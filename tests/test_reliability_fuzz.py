@@ -65,8 +65,10 @@ def _subclasses(cls):
 
 
 # what a failed run's error says: the instance and call, and (direct backend) the block's exception type
-FAILED_CALL = re.compile(r"instance '(?P<instance>\w+)': (?P<call>fmi2\w+) failed at t = \S+ s: "
-                         r"(?P<type>\w+): (?P<detail>.+)", re.S)
+# a Python block's failure ("fmi2DoStep failed at ...: Type: detail") or a native model's, whose log
+# message names the model's call ("fmi2DoStep returned discard at ...: Plant.do_step(t=.., h=..) failed: Type: detail")
+FAILED_CALL = re.compile(r"instance '(?P<instance>\w+)': (?P<call>fmi2\w+) (?:failed|returned (?:error|discard)) "
+                         r"at t = \S+ s: (?:\w+\.\w+(?:\([^)]*\))? failed: )?(?P<type>\w+): (?P<detail>.+)", re.S)
 GUARD = re.compile(r"instance '\w+': (recorded value \S+|output \S+) is \S+ at t = \S+ s(: it feeds .+)?\Z")
 
 

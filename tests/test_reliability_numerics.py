@@ -34,8 +34,9 @@ HOVER = """
 
 
 def call_failed(backend: str) -> str:
-    """How each backend words a failed fmi2DoStep (the FMU's discard carries its log message)."""
-    return "fmi2DoStep returned discard" if backend == "fmu" else "fmi2DoStep failed"
+    """How a failed fmi2DoStep is worded: both backends run the native model, whose discard carries
+    its log message."""
+    return "fmi2DoStep returned discard"
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -102,8 +103,8 @@ def test_a_rotation_drifting_off_so3_stops_the_run(tmp_path, monkeypatch):
             self.R[2] *= 1 + 2e-6
 
     monkeypatch.setattr(CartesianIntegrator, "step", drifting)
-    r = run_scenario(SCENARIOS / "plant_hover.toml", tmp_path / "so3", ["stop_time=0.01", "record.interval=0.001"],
-                     "direct")
+    r = run_scenario(SCENARIOS / "plant_hover.toml", tmp_path / "so3", ["stop_time=0.01", "record.interval=0.001",
+                                                                        "plant.kernel=numpy"], "direct")
     assert r.status == "failed"
     assert r.error == ("instance 'plant': fmi2DoStep failed at t = 0.003 s: NumericalError: Plant: quad[2].R left "
                        "its manifold by 4e-06 (> 1e-06) at t = 0.004 s")
@@ -151,9 +152,10 @@ class Chatty(Block):
         self.warn("same every other step" if self.values["x"] % 2 else f"new at t = {t!r}")
 
 
-def test_warnings_are_kept_once_each_and_at_most_a_hundred(tmp_path, scenario_file, monkeypatch):
+def test_warnings_are_kept_once_each_and_at_most_a_hundred(tmp_path, scenario_file, request):
     from fmus import registry
-    monkeypatch.setitem(registry.FMUS, "Chatty", ("test_reliability_numerics:Chatty", {}))
+    registry.register("Chatty", "test_reliability_numerics:Chatty")
+    request.addfinalizer(lambda: registry.unregister("Chatty"))
     path = scenario_file("""
         stop_time = 30.0
         step = 0.1

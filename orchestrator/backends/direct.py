@@ -1,13 +1,24 @@
-"""The `direct` backend: the registered blocks stepped in this process (fmus.registry.make_block)."""
+"""The `direct` backend: the components stepped in this process, without FMU files.
+
+An instance runs the same C model its native FMU contains (the binary of the build cache,
+fmus/native_build.py, called through the FMI layer in this process), so the direct and fmu backends
+give the same bytes. An instance whose scenario sets `kernel = "numpy"`, or whose model has no C
+model, runs the Python block instead (fmus.registry.make_block): the readable oracle the C is
+tested against.
+"""
 from __future__ import annotations
 
 from ..errors import ScenarioError, SimulationError
 from ..models import CAST, ModelInfo, from_interface
+from .fmi import FmuBackend
+
+ORACLE = "numpy"
 
 
 class DirectBackend:
     def __init__(self, scenario):
         self.scenario = scenario
+        self._native: FmuBackend | None = None
 
     def model(self, name: str, key: str) -> ModelInfo:
         from fmus.registry import FMUS, known, make_block
@@ -15,14 +26,28 @@ class DirectBackend:
             raise ScenarioError(self.scenario.where(), key, f"unknown model '{name}'; registered: {', '.join(FMUS)}")
         return from_interface(make_block(name).interface)
 
-    def instantiate(self, model: ModelInfo, name: str) -> "BlockSlave":
-        return BlockSlave(model, name)
+    def instantiate(self, model: ModelInfo, name: str, values: dict | None = None):
+        from fmus.registry import entry
+        if (values or {}).get("kernel") == ORACLE or entry(model.name).native is None:
+            return BlockSlave(model, name)
+        if self._native is None:
+            self._native = FmuBackend(self.scenario, resolve=_cached_fmu)
+        self._native.model(model.name, model.name)
+        return self._native.instantiate(model, name)
 
     def close(self) -> None:
-        pass
+        if self._native is not None:
+            self._native.close()
+
+
+def _cached_fmu(name: str):
+    from fmus.native_build import cached_build
+    return cached_build(name)
 
 
 class BlockSlave:
+    """An instance as its Python block."""
+
     def __init__(self, model: ModelInfo, name: str):
         from fmus.registry import make_block
         self.model, self.name = model, name

@@ -25,14 +25,18 @@ READ_CAST = {**CAST, "String": lambda b: b.decode("utf-8") if isinstance(b, byte
 
 
 class FmuBackend:
-    def __init__(self, scenario):
+    def __init__(self, scenario, resolve=None):
+        """resolve(model name) -> the .fmu file; default: the scenario's [fmus] entries, else fmu_dir."""
         self.scenario = scenario
+        self.resolve = resolve
         self._models: dict[str, tuple[ModelInfo, object, Path]] = {}
         self._unzipped: dict[str, str] = {}
         self._tmp: str | None = None
 
     def _file(self, name: str, key: str) -> Path:
         sc = self.scenario
+        if self.resolve is not None:
+            return self.resolve(name)
         path = sc.fmu_files.get(name, sc.fmu_dir / f"{name}.fmu")
         if not path.is_file():
             raise ScenarioError(sc.where(), key, f"no FMU for model '{name}': {path} does not exist. Build it "
@@ -56,7 +60,7 @@ class FmuBackend:
         """The .fmu file of a model that model() has loaded."""
         return self._models[name][2]
 
-    def instantiate(self, model: ModelInfo, name: str) -> "FmuSlave":
+    def instantiate(self, model: ModelInfo, name: str, values: dict | None = None) -> "FmuSlave":
         info, md, path = self._models[model.name]
         if model.name not in self._unzipped:
             self._tmp = self._tmp or tempfile.mkdtemp(prefix="quadload_fmus_")
