@@ -108,6 +108,9 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
 
 
 def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float, on_warning=None) -> RunResult:
+                   "times": {"start": to_seconds(sc.start), "stop": to_seconds(sc.stop),
+                             "base_step": to_seconds(sc.base_step), "record_interval": to_seconds(sc.record_interval)},
+                   "start_values": {i.name: dict(i.values) for i in structure.instances},
     slaves, master, status, error = {}, None, "failed", None
     try:
         for inst in structure.instances:

@@ -1,6 +1,7 @@
 """Backends: where instances live. Both offer the same small interface to the master.
 
-A backend gives the ModelInfo of a model and creates instances of it (`Slave`s). A slave offers
+A backend gives the ModelInfo of a model and creates instances of it (`Slave`s); provenance()
+says what ran each model (FMU file and GUID; the Python block). A slave offers
     accessor(names) -> (read() -> list, write(list))   values of those variables, in that order
     setup(start_time), enter_initialization(), exit_initialization(), step(t, h)
     warnings() -> list[str]                             what the instance warned of since the last call

@@ -19,6 +19,7 @@ class DirectBackend:
     def __init__(self, scenario):
         self.scenario = scenario
         self._native: FmuBackend | None = None
+        self._blocks: set[str] = set()   # models with an instance run as its Python block
 
     def model(self, name: str, key: str) -> ModelInfo:
         from fmus.registry import FMUS, known, make_block
@@ -29,11 +30,19 @@ class DirectBackend:
     def instantiate(self, model: ModelInfo, name: str, values: dict | None = None):
         from fmus.registry import entry
         if (values or {}).get("kernel") == ORACLE or entry(model.name).native is None:
+            self._blocks.add(model.name)
             return BlockSlave(model, name)
         if self._native is None:
             self._native = FmuBackend(self.scenario, resolve=_cached_fmu)
         self._native.model(model.name, model.name)
         return self._native.instantiate(model, name)
+
+    def provenance(self) -> dict:
+        """Per model: the cached native FMU its instances ran (file, GUID), and whether some ran as the Python block."""
+        out = self._native.provenance() if self._native is not None else {}
+        for name in sorted(self._blocks):
+            out.setdefault(name, {})["python_block"] = True
+        return dict(sorted(out.items()))
 
     def close(self) -> None:
         if self._native is not None:

@@ -60,6 +60,11 @@ class FmuBackend:
         """The .fmu file of a model that model() has loaded."""
         return self._models[name][2]
 
+    def provenance(self) -> dict:
+        """What each loaded model's results can be traced to: its FMU file, GUID and generation tool."""
+        return {name: {"fmu": str(path), "guid": md.guid, "generation_tool": md.generationTool}
+                for name, (_, md, path) in sorted(self._models.items())}
+
     def instantiate(self, model: ModelInfo, name: str, values: dict | None = None) -> "FmuSlave":
         info, md, path = self._models[model.name]
         if model.name not in self._unzipped:
