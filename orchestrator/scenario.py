@@ -12,7 +12,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import patterns, timebase
+from . import patterns, quadrotors, timebase
 from .errors import ScenarioError
 from .naming import DEFAULT_INDEXED_NAMES
 
@@ -24,6 +24,8 @@ FILE_VARIABLE = re.compile(r"(\A|[._])file\Z")  # its string value is a path (se
 
 TOP = {
     "description": "free text", "start_time": "seconds (default 0)", "stop_time": "seconds",
+    "quadrotors": f"number of quadrotors, {quadrotors.ALLOWED} (default 4): the models for that many, and the "
+                  "copies of each instance declared per_quadrotor",
     "step": "default communication step of every instance, seconds",
     "base_step": "seconds (default: the greatest common divisor of the instance steps)",
     "coupling": f"one of {COUPLINGS} (default gauss-seidel)",
@@ -36,6 +38,7 @@ TOP = {
     "metrics": "table of error signals to score (see METRICS)",
 }
 INSTANCE = {"model": "model identifier", "step": "seconds", "index": "integer >= 1 (indexed instance)",
+            "per_quadrotor": "true: one instance per quadrotor, NAME1 .. NAMEN with index 1 .. N",
             "parameters": "table name -> value", "inputs": "table name -> start value"}
 OVERRIDE = {"variable": "'instance.input' (patterns allowed)", "value": "number or boolean",
             "start_time": "seconds (default: start)", "stop_time": "seconds (default: never)"}
@@ -89,6 +92,7 @@ class OverrideSpec:
 class Scenario:
     path: Path
     description: str
+    quadrotors: int
     start: int  # ticks
     stop: int
     base_step: int
@@ -141,14 +145,15 @@ class _Table:
         *parts, message = parts_and_message
         return ScenarioError(self.origin(*parts), self.path(*parts), message)
 
-    def table(self, name: str, allowed: dict[str, str] | None = None) -> "_Table":
+    def table(self, name: str, allowed: dict[str, str] | None = None, shown: str | None = None) -> "_Table":
+        """The sub-table `name`; its errors name it `shown` (default: `name`)."""
         value = self.data.get(name, {})
         if allowed is None:  # free keys
             if not isinstance(value, dict):
                 raise self.error(name, f"must be a table, got {value!r}")
             allowed = {k: "" for k in value}
         raw = f"{self.raw}.{name}" if self.raw else name
-        return _Table(value, self.path(name), self.file, self.cli_keys, allowed, raw)
+        return _Table(value, self.path(shown or name), self.file, self.cli_keys, allowed, raw)
 
     def get(self, name: str, types: tuple, default=None, required: bool = False):
         if name not in self.data:
@@ -192,24 +197,24 @@ def parse_assignment(text: str) -> tuple[str, object]:
         return key, raw.strip()
 
 
-def _apply_cli(data: dict, assignments, instance_settings: dict) -> set[str]:
-    """Put scenario-key assignments into `data`; instance ones (first part names an instance) aside."""
-    keys = set()
+def _apply_cli(data: dict, assignments, instance_settings: dict, keys: set, groups: dict) -> None:
+    """Put scenario-key assignments ((key, value, text) each) into `data` and their keys into `keys`;
+    instance ones (the first part names an instance) into `instance_settings`. `groups`: per-quadrotor
+    declaration -> its copies, which a key naming the declaration sets."""
     instances = data.get("instances", {}) if isinstance(data.get("instances"), dict) else {}
-    for text in assignments:
-        key, value = parse_assignment(text)
-        for key in _for_each_instance(key, instances, text):
+    for key, value, text in assignments:
+        for key in _for_each_instance(key, instances, groups, text):
             _assign(data, key, value, text, instances, instance_settings, keys)
-    return keys
 
 
-def _for_each_instance(key: str, instances: dict, text: str) -> list[str]:
-    """'att*.eps' and 'instances.att*.step': one key per instance whose name matches the pattern."""
+def _for_each_instance(key: str, instances: dict, groups: dict, text: str) -> list[str]:
+    """'att*.eps' and 'instances.att*.step': one key per instance whose name matches the pattern;
+    'att.eps', for the per-quadrotor declaration att: one per copy."""
     parts = key.split(".")
     at = 1 if parts[0] == "instances" and len(parts) > 2 else 0
-    if len(parts) < 2 or not patterns.is_pattern(parts[at]):
+    if len(parts) < 2 or not (patterns.is_pattern(parts[at]) or parts[at] in groups):
         return [key]
-    names = [n for n in instances if patterns.match(parts[at], n) is not None]
+    names = groups.get(parts[at]) or [n for n in instances if patterns.match(parts[at], n) is not None]
     if not names:
         raise ScenarioError("--set", text, f"'{parts[at]}' matches no instance; instances: {', '.join(instances)}")
     return [".".join(parts[:at] + [n] + parts[at + 1:]) for n in names]
@@ -264,16 +269,24 @@ def _file_value(where: str, file: str, name: str, value):
     return value if path.is_absolute() else str((Path(file).parent / path).resolve())
 
 
-def _instances(top: _Table, default_step: int | None, cli: dict) -> list[InstanceSpec]:
+def _instances(top: _Table, default_step: int | None, cli: dict, count: int, groups: dict) -> list[InstanceSpec]:
     table = top.table("instances")
     if not table.data:
         raise top.error("instances", "at least one instance is required, e.g. [instances.plant] model = \"Plant\"")
+    declared = {copy: name for name, copies in groups.items() for copy in copies}
     out = []
     for name in table.data:
-        if not IDENTIFIER.match(name) or name in TOP:
-            raise table.error(name, "instance names are identifiers (letters, digits, _) other than top-level keys")
-        t = table.table(name, INSTANCE)
-        model = t.get("model", (str,), required=True)
+        shown = declared.get(name, name)   # a per-quadrotor copy's errors name its declaration
+        if not IDENTIFIER.match(shown) or shown in TOP:
+            raise table.error(shown, "instance names are identifiers (letters, digits, _) other than top-level keys")
+        t = table.table(name, INSTANCE, shown)
+        if quadrotors.PER_QUADROTOR in t.data:
+            raise t.error(quadrotors.PER_QUADROTOR, "which instances exist is decided before any --set setting: "
+                                                    "write it in the scenario file")
+        try:
+            model = quadrotors.model_for(t.get("model", (str,), required=True), count)
+        except ValueError as e:
+            raise t.error("model", str(e)) from None
         step = t.seconds("step", required=default_step is None) or default_step
         index = t.get("index", (int,))
         if index is not None and index < 1:
@@ -353,15 +366,21 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
     path = Path(path)
     file = str(path)
     data = read_toml(path, "scenario")
+    parsed = [(*parse_assignment(text), text) for text in assignments]
     cli: dict = {}
-    cli_keys = _apply_cli(data, assignments, cli)
+    cli_keys: set[str] = set()
+    # the number of quadrotors decides which instances exist, so it is set before any setting names one
+    _apply_cli(data, [a for a in parsed if a[0] == quadrotors.KEY], cli, cli_keys, {})
+    n = quadrotors.count(_Table(data, "", file, cli_keys, TOP))
+    groups = quadrotors.expand(_Table(data, "", file, cli_keys, TOP).table("instances"), n)
+    _apply_cli(data, [a for a in parsed if a[0] != quadrotors.KEY], cli, cli_keys, groups)
     top = _Table(data, "", file, cli_keys, TOP)
 
     start = top.seconds("start_time", 0, positive=False)
     stop = top.seconds("stop_time", required=True)
     if stop <= start:
         raise top.error("stop_time", f"must be after start_time ({timebase.to_seconds(start)} s)")
-    instances = _instances(top, top.seconds("step"), cli)
+    instances = _instances(top, top.seconds("step"), cli, n, groups)
     steps = [i.step for i in instances]
     base = top.seconds("base_step") or _gcd(steps)
     for i in instances:
@@ -398,7 +417,7 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
             raise top.error("indexed_names", pattern, "must be a string with as many '*' as the pattern")
 
     return Scenario(
-        path=path, description=top.get("description", (str,), ""), start=start, stop=stop, base_step=base,
+        path=path, description=top.get("description", (str,), ""), quadrotors=n, start=start, stop=stop, base_step=base,
         coupling=top.choice("coupling", COUPLINGS), extrapolation=top.choice("extrapolation", EXTRAPOLATIONS),
         fmu_files=files, fmu_dir=Path(fmu_dir).resolve(), auto_connect=top.get("auto_connect", (bool,), True),
         indexed_names=tuple(names), instances=tuple(instances), connections=tuple(_connections(top)),

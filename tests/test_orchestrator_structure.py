@@ -172,7 +172,7 @@ def test_patterns_capture_and_fill():
     ("stop_time = 1.0\nstep = 1e-10", "step", "is not a whole number of nanoseconds"),
     ("stop_time = 1.0\nstep = 0.1\n[record]\ninterval = 0.15", "record.interval", "whole multiple of the base step"),
     ("stop_time = 1.0\nstep = 0.1\n[instances.i]\nmodel = 'ToyIntegrator'\nspeed = 2", "instances.i.speed",
-     "unknown key; allowed here: model, step, index, parameters, inputs"),
+     "unknown key; allowed here: model, step, index, per_quadrotor, parameters, inputs"),
 ])
 def test_scenario_errors_name_file_and_key(scenario_file, text, key, says):
     if "[instances" not in text:

@@ -167,7 +167,7 @@ class LoadController(Block):
         finite = np.isfinite(u)
         if not finite.all():
             bad = self._inputs[int(np.argmin(finite))]
-            raise NumericalError(f"LoadController: input {bad} is {self.values[bad]}")
+            raise NumericalError(f"{self.interface.model_name}: input {bad} is {self.values[bad]}")
 
     def split(self, u: np.ndarray) -> tuple[LoadState, dict]:
         """The load state and the reference's raw values in the array of every input."""
@@ -194,7 +194,7 @@ class LoadController(Block):
         """NumericalError naming the first output group with a NaN or Inf (one check for all first)."""
         if not np.all(np.isfinite(x)):
             name = self._out_group[int(np.argmin(np.isfinite(x)))]
-            raise NumericalError(f"LoadController: ctrl.{name} is not finite")
+            raise NumericalError(f"{self.interface.model_name}: ctrl.{name} is not finite")
 
     def evaluate(self) -> None:
         if self._kernel is not None:
@@ -224,7 +224,7 @@ class LoadController(Block):
         if rc == OUTPUT_NOT_FINITE:
             self.check_outputs(k.out_array)
         if rc != OK:
-            raise RuntimeError(f"LoadController: components/native/load.c returned {rc} unexpectedly")
+            raise RuntimeError(f"{self.interface.model_name}: components/native/load.c returned {rc} unexpectedly")
         v.update(zip(self._all_out, k.out_array.tolist()))
 
     def restore_hidden_state(self, hidden) -> None:

@@ -133,8 +133,9 @@ class PlantParams:
             raise ParameterError("attach[j].r", f"at least 3 cables are needed, got {len(r)}")
         rank = np.linalg.matrix_rank(allocation_matrix(r), tol=1e-9)
         if rank < 6:
-            raise ParameterError("attach[j].r", f"the 6 x {3 * len(r)} allocation matrix P has rank {rank} < 6: "
-                                 "the cables cannot produce every load force and moment (points collinear?)")
+            raise ParameterError("attach[j].r", f"the 6 x {3 * len(r)} allocation matrix P of attach[1].r .. "
+                                 f"attach[{len(r)}].r has rank {rank} < 6: the cables cannot produce every load "
+                                 "force and moment (points collinear?)")
         object.__setattr__(self, "r", r)
 
     @property

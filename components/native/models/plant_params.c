@@ -98,8 +98,8 @@ int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[]
     int rank = 0;
     for (int k = 0; k < 6; k++) rank += s[k] > RANK_TOL;
     if (rank == 6) return 0;
-    snprintf(text, sizeof text, "the 6 x %d allocation matrix P has rank %d < 6: the cables cannot produce every "
-             "load force and moment (points collinear?)", 3 * n, rank);
+    snprintf(text, sizeof text, "the 6 x %d allocation matrix P of attach[1].r .. attach[%d].r has rank %d < 6: the "
+             "cables cannot produce every load force and moment (points collinear?)", 3 * n, n, rank);
     problem(ctx, "attach[j].r", text);
     return 1;
 }
