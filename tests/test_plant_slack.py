@@ -63,9 +63,13 @@ def test_bilateral_cable_in_compression_warns_with_cable_and_time(kernel):
         b.step(i * 1e-3, 1e-3)
         later += b.drain_warnings()
         assert b.get("cable[3].tension") < 0
-    # cable 3 pushes throughout, warned once per episode; its push compresses neighbours 1 and 4
+    # cable 3 pushes throughout, warned once per episode; its push compresses neighbours 1 and 4,
+    # and cable 4's episode ends at 5 ms: reported with its span and worst tension
     assert not any("cable 3" in w for w in later)
-    assert all("in compression" in w and "at t = 0.001 s" in w for w in later)
+    entered = [w for w in later if "in compression (tension" in w]
+    assert len(entered) == 2 and all("at t = 0.001 s" in w for w in entered)
+    [ended] = [w for w in later if w not in entered]
+    assert ended.startswith("Plant: cable 4 was in compression from t = 0.001 s to 0.005 s, worst tension -")
 
 
 @pytest.mark.parametrize("kernel", KERNELS)

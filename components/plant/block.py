@@ -40,6 +40,7 @@ class _PlantBlock(Block):
         self.interface = plant_interface(n, self.reduced)
         super().__init__()
         self._compressed = np.zeros(n, bool)
+        self._episode = [[0.0, 0.0] for _ in range(n)]   # per cable in compression: [since, worst tension]
         j = range(1, n + 1)
         self._in_f = [f"quad[{k}].f" for k in j]
         self._in_M = [vec(f"quad[{k}].M") for k in j]
@@ -115,6 +116,7 @@ class _PlantBlock(Block):
     # -- life cycle ---------------------------------------------------------------------------
     def setup(self, start_time: float) -> None:
         self._compressed = np.zeros(self.n, bool)
+        self._episode = [[0.0, 0.0] for _ in range(self.n)]
         self.p = self.params()
         self.integrator = self.make_integrator(self.p)
         self.load_state(self.initial_state(self.p))
@@ -217,12 +219,21 @@ class _PlantBlock(Block):
                              f"(> {MANIFOLD_TOL}) at t = {t:.6g} s")
 
     def note_compression(self, t, T) -> None:
-        """A bilateral cable pushing is unphysical: warn once each time a cable enters compression."""
+        """A bilateral cable pushing is unphysical: warn each time a cable enters compression, and
+        when it leaves, with the episode's span and its worst tension (hosts summarise per cable)."""
         pushing = T < 0
-        new = pushing & ~self._compressed
-        for j in np.flatnonzero(new) if new.any() else ():
-            self.warn(f"{self.interface.model_name}: cable {j + 1} in compression (tension {T[j]:.4g} N) "
-                      f"at t = {t:.6g} s; a real cable would go slack (cable.tension_only = true)")
+        either = pushing | self._compressed
+        for j in np.flatnonzero(either) if either.any() else ():
+            if pushing[j] and not self._compressed[j]:
+                self._episode[j] = [t, T[j]]
+                self.warn(f"{self.interface.model_name}: cable {j + 1} in compression (tension {T[j]:.4g} N) "
+                          f"at t = {t:.6g} s; a real cable would go slack (cable.tension_only = true)")
+            elif pushing[j]:
+                self._episode[j][1] = min(self._episode[j][1], T[j])
+            else:
+                since, worst = self._episode[j]
+                self.warn(f"{self.interface.model_name}: cable {j + 1} was in compression from t = {since:.6g} s "
+                          f"to {t:.6g} s, worst tension {worst:.4g} N")
         self._compressed = pushing
 
     def hidden_state(self):

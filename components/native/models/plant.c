@@ -441,15 +441,7 @@ static QlStatus check_manifold(Model *m, double t, const double *out) {
 }
 
 static void note_compression(Model *m, double t, const double *out) {
-    char T[QL_REPR_MAX], tb[QL_REPR_MAX];
-    for (int j = 0; j < N; j++) {
-        double tension = out[O_CABLE(j) + 8];
-        int pushing = tension < 0;
-        if (pushing && !m->st.compressed[j])
-            ql_warn(m, "%s: cable %d in compression (tension %s N) at t = %s s; a real cable would go slack "
-                    "(cable.tension_only = true)", MODEL_IDENTIFIER, j + 1, ql_g(tension, 4, T), ql_g(t, 6, tb));
-        m->st.compressed[j] = pushing;
-    }
+    for (int j = 0; j < N; j++) ql_note_compression(m, &m->st.compression[j], j, out[O_CABLE(j) + 8], t);
 }
 
 /* The outputs at t from the state and the inputs u (the kernel's input buffer). */

@@ -4,6 +4,8 @@
 #ifndef QL_PLANT_H
 #define QL_PLANT_H
 
+#include "cable_compression.h"
+
 #define PLANT_PRM_SIZE (11 + 3 * (QL_N + 1) + 9 + 9 + 3 * QL_N + 3 + 3 + 3 * QL_N + 9 + 9)
 #define PLANT_STATE_SIZE (6 + 6 * QL_N + 12 * (QL_N + 1))
 #define PLANT_IN_SIZE (4 * QL_N + 6)                   /* f, M, dist.F, dist.M; then hs and m */
@@ -15,7 +17,7 @@ typedef struct {
     double s[PLANT_STATE_SIZE];   /* x_L, v_L, x_Q, v_Q, R, Pi (principal frames) */
     double max_step;              /* integrator.max_step */
     double h_stable;              /* the largest stable sub-step (cartesian.py) */
-    int compressed[QL_N];         /* cable j pushed at the last publish (warned on entering) */
+    CompressionEpisode compression[QL_N]; /* cable j's (ql_note_compression) */
 } ModelState;
 
 #endif

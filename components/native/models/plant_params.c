@@ -127,3 +127,20 @@ void ql_allocation_pinv(int n, const double r[][3], double *P_pinv) {
             P_pinv[k * 6 + b] = s;
         }
 }
+
+void ql_note_compression(Model *m, CompressionEpisode *e, int j, double tension, double t) {
+    char b[3][QL_REPR_MAX];
+    if (tension < 0 && !e->pushing) {
+        e->pushing = 1;
+        e->since = t;
+        e->worst = tension;
+        ql_warn(m, "%s: cable %d in compression (tension %s N) at t = %s s; a real cable would go slack "
+                "(cable.tension_only = true)", MODEL_IDENTIFIER, j + 1, ql_g(tension, 4, b[0]), ql_g(t, 6, b[1]));
+    } else if (tension < 0) {
+        if (tension < e->worst) e->worst = tension;
+    } else if (e->pushing) {
+        e->pushing = 0;
+        ql_warn(m, "%s: cable %d was in compression from t = %s s to %s s, worst tension %s N", MODEL_IDENTIFIER,
+                j + 1, ql_g(e->since, 6, b[0]), ql_g(t, 6, b[1]), ql_g(e->worst, 4, b[2]));
+    }
+}

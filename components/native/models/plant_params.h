@@ -5,6 +5,7 @@
 #ifndef QL_PLANT_PARAMS_H
 #define QL_PLANT_PARAMS_H
 
+#include "cable_compression.h"
 #include "model.h"
 
 /* "must be a finite number > 0, got <x>" (">= 0" when allow_zero) */
@@ -24,6 +25,12 @@ const char *ql_repr_rows(const double *x, int rows, int cols, char *buf, size_t 
 
 /* cartesian.py _principal: eigenvalues I ascending, V its eigenvectors as columns with det V = +1 */
 void ql_principal(const double J[][3], double I[3], double V[][3]);
+
+/* Bilateral cable j (0-based) at time t with this tension, as components/plant/block.py
+   note_compression reports it: a warning when the cable starts pushing, and one when it stops,
+   naming the episode's span and its worst (most negative) tension, from which a host summarises
+   each cable. */
+void ql_note_compression(Model *m, CompressionEpisode *e, int j, double tension, double t);
 
 /* P^T (P P^T)^-1, 3n x 6 row-major (components/control/load.py LoadLaw); P of rank 6 */
 void ql_allocation_pinv(int n, const double r[][3], double *P_pinv);

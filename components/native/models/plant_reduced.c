@@ -599,15 +599,7 @@ static QlStatus check_manifold(Model *m, const double *s, double t) {
 }
 
 static void note_compression(Model *m, const double *T, double t) {
-    for (int j = 0; j < N; j++) {
-        int pushing = T[j] < 0;
-        if (pushing && !m->st.compressed[j]) {
-            char b[2][QL_REPR_MAX];
-            ql_warn(m, "%s: cable %d in compression (tension %s N) at t = %s s; a real cable would go slack "
-                    "(cable.tension_only = true)", MODEL_IDENTIFIER, j + 1, ql_g(T[j], 4, b[0]), ql_g(t, 6, b[1]));
-        }
-        m->st.compressed[j] = pushing;
-    }
+    for (int j = 0; j < N; j++) ql_note_compression(m, &m->st.compression[j], j, T[j], t);
 }
 
 /* The outputs at time t, from inputs already checked; nothing published when a check fails */
@@ -631,7 +623,7 @@ QlStatus model_setup(Model *m) {
     if (status != QL_OK) return status;
     build_params(&m->r, &m->st.p);
     initial_state(&m->r, m->st.s);
-    memset(m->st.compressed, 0, sizeof m->st.compressed);
+    memset(m->st.compression, 0, sizeof m->st.compression);
     status = check_inputs(m, m->clock);
     return status != QL_OK ? status : publish(m, m->clock);
 }

@@ -4,6 +4,8 @@
 #ifndef QL_PLANT_REDUCED_H
 #define QL_PLANT_REDUCED_H
 
+#include "cable_compression.h"
+
 /* coordinates.py's CoordState as one array, without l and dl (L and 0 at every instant, so RK4
    leaves them exactly as they are): x_L, v_L, R_L (row-major), Omega_L, q (n x 3), omega (n x 3),
    R_Q (n x 3 x 3), Omega_Q (n x 3). */
@@ -23,7 +25,7 @@ typedef struct {
 typedef struct {
     ReducedParams p;
     double s[PR_NX];
-    int compressed[QL_N];           /* cable j pushed at the last publish (warned on entering) */
+    CompressionEpisode compression[QL_N]; /* cable j's (ql_note_compression) */
 } ModelState;
 
 #endif
