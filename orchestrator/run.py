@@ -97,6 +97,9 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                    "status": "running", "error": None, "wall_time": None, "versions": environment(),
                    "warnings": list(structure.warnings), "order": list(structure.order),
                    "connections": [f"{c.source}.{c.output} -> {c.target}.{c.input}" for c in structure.connections],
+                   "times": {"start": to_seconds(sc.start), "stop": to_seconds(sc.stop),
+                             "base_step": to_seconds(sc.base_step), "record_interval": to_seconds(sc.record_interval)},
+                   "start_values": {i.name: dict(i.values) for i in structure.instances},
                    "files": {"csv": CSV_NAME}}
         write_summary(folder, summary)
         for w in structure.warnings:
@@ -108,9 +111,6 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
 
 
 def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float, on_warning=None) -> RunResult:
-                   "times": {"start": to_seconds(sc.start), "stop": to_seconds(sc.stop),
-                             "base_step": to_seconds(sc.base_step), "record_interval": to_seconds(sc.record_interval)},
-                   "start_values": {i.name: dict(i.values) for i in structure.instances},
     slaves, master, status, error = {}, None, "failed", None
     try:
         for inst in structure.instances:
