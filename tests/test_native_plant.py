@@ -113,9 +113,9 @@ def case_parameters(case) -> dict:
     return prm
 
 
-def run(target, row, prm, state, seed) -> np.ndarray:
+def run(target, row, prm, state, seed, n=4) -> np.ndarray:
     """Outputs after initialisation and after each of STEPS steps under random inputs near hover."""
-    p = plant_params(prm)
+    p = plant_params(prm, n)
     rng = np.random.default_rng(seed)
     target.set("init.load.x[3]", 2.0)
     for k, v in prm.items():

@@ -38,6 +38,11 @@ POLAR = 32.0
 H = 2e-3                      # two sub-steps of the default integrator.max_step = 1e-3
 STEPS = 250                   # 0.5 s
 HOVER_THRUST = 12.31155       # scenarios/plant_hover.toml: (m_Q + m_L / 4) g
+
+
+def hover_thrust(n: int) -> float:
+    """(m_Q + m_L / n) g of the default plant (HOVER_THRUST for n = 4, exactly)."""
+    return (0.755 + 2.0 / n) * 9.81
 nan, inf = float("nan"), float("inf")
 
 
@@ -52,11 +57,11 @@ def hover(k: int) -> dict:
     return {f"quad[{j}].f": HOVER_THRUST for j in range(1, 5)}
 
 
-def swaying(k: int) -> dict:
-    """Hover thrust with 5 % sinusoids and small moments."""
+def swaying(k: int, n: int = 4) -> dict:
+    """Hover thrust with 5 % sinusoids and small moments (n quadrotors)."""
     t = k * H
-    u = {f"quad[{j}].f": HOVER_THRUST * (1 + 0.05 * math.sin(2 * math.pi * 5 * t + j)) for j in range(1, 5)}
-    for j in range(1, 5):
+    u = {f"quad[{j}].f": hover_thrust(n) * (1 + 0.05 * math.sin(2 * math.pi * 5 * t + j)) for j in range(1, n + 1)}
+    for j in range(1, n + 1):
         for i in range(1, 4):
             u[f"quad[{j}].M[{i}]"] = 1e-3 * math.sin(2 * math.pi * 2 * t + i + j)
     return u
@@ -77,8 +82,8 @@ MOVING = {**HOVER, "init.load.v[1]": 0.5, "init.load.v[3]": -0.2, "init.load.Ome
 
 # -- running both ---------------------------------------------------------------------------------------
 
-def block_with(params: dict, u0: dict):
-    b = make_block(NAME)
+def block_with(params: dict, u0: dict, name: str = NAME):
+    b = make_block(name)
     for name, x in {**params, **u0}.items():
         b.set(name, x)
     return b
@@ -88,9 +93,9 @@ def outputs_of(b) -> list[float]:
     return [b.get(v.name) for v in b.interface.of("output")]
 
 
-def run_block(params: dict, inputs, steps: int) -> tuple[np.ndarray, list[str]]:
+def run_block(params: dict, inputs, steps: int, name: str = NAME) -> tuple[np.ndarray, list[str]]:
     """Outputs per step (row 0: after initialisation) and the warnings."""
-    b = block_with(params, inputs(0))
+    b = block_with(params, inputs(0), name)
     b.initialize(0.0)
     rows = [outputs_of(b)]
     for k in range(steps):
@@ -120,15 +125,15 @@ def run_fmu(inst, inputs, k0: int, steps: int) -> list[list[float]]:
     return rows
 
 
-def families() -> dict[str, list[int]]:
+def families(name: str = NAME) -> dict[str, list[int]]:
     """Output index lists by family: cable[2].q[3] -> cable.q, quad[1].R[1,2] -> quad.R."""
     out: dict[str, list[int]] = {}
-    for i, v in enumerate(make_block(NAME).interface.of("output")):
+    for i, v in enumerate(make_block(name).interface.of("output")):
         out.setdefault(re.sub(r"\[[^\]]*\]", "", v.name), []).append(i)
     return out
 
 
-def kappa(params: dict, inputs, monkeypatch) -> float:
+def kappa(params: dict, inputs, monkeypatch, name: str = NAME) -> float:
     """The condition number of reduced_accelerations' system at the case's start."""
     seen = []
     solve = np.linalg.solve
@@ -139,16 +144,16 @@ def kappa(params: dict, inputs, monkeypatch) -> float:
         return solve(A, b)
     with monkeypatch.context() as mp:
         mp.setattr(np.linalg, "solve", spy)
-        block_with(params, inputs(0)).initialize(0.0)
+        block_with(params, inputs(0), name).initialize(0.0)
     assert seen
     return max(seen)
 
 
-def deviation(A: np.ndarray, B: np.ndarray) -> tuple[float, str]:
+def deviation(A: np.ndarray, B: np.ndarray, model: str = NAME) -> tuple[float, str]:
     """The largest |native - numpy| over each output family's scale; a family that is 0 throughout
     (cable.dl) must be equal."""
     out = (0.0, "")
-    for name, ix in families().items():
+    for name, ix in families(model).items():
         scale, dev = np.abs(A[:, ix]).max(), np.abs(A[:, ix] - B[:, ix]).max()
         out = max(out, (dev / scale if scale > 0 else (0.0 if dev == 0 else inf), name))
     return out
