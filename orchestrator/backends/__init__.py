@@ -9,20 +9,24 @@ says what ran each model (FMU file and GUID; the Python block). A slave offers
     close()                                             terminate if still possible, then free
 Failed calls raise SimulationError naming the instance and the call; close() never raises.
 
-`fmu`: FMUs through FMPy's FMU2Slave.  `direct`: the same blocks in this process, no FMI. Values
-cross both as the Python floats, ints, bools and strs that FMI would deliver, so results agree
-bit for bit.
+`fmu`: FMUs through FMPy's FMU2Slave.  `direct`: the same native models without FMU files (the
+Python blocks for kernel = "numpy"). Values cross both as the Python floats, ints, bools and strs
+that FMI would deliver, so results agree bit for bit. `libcosim` (in RUNNERS) is no instance
+backend: libcosim's own master runs the exported scenario (orchestrator/libcosim_execution.py) on
+the fmu backend's FMU files.
 """
 from __future__ import annotations
 
 BACKENDS = ("fmu", "direct")
+# what runs a whole scenario: the instance backends with our master, or libcosim's master on the FMUs
+RUNNERS = BACKENDS + ("libcosim",)
 
 
 def make_backend(name: str, scenario):
-    if name == "fmu":
+    if name in ("fmu", "libcosim"):
         from .fmi import FmuBackend
         return FmuBackend(scenario)
     if name == "direct":
         from .direct import DirectBackend
         return DirectBackend(scenario)
-    raise ValueError(f"unknown backend '{name}'; choose one of {', '.join(BACKENDS)}")
+    raise ValueError(f"unknown backend '{name}'; choose one of {', '.join(RUNNERS)}")
