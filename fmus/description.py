@@ -7,6 +7,7 @@ sources, the log categories) is passed in.
 """
 from __future__ import annotations
 
+import math
 import types
 from xml.etree.ElementTree import Element, SubElement
 
@@ -18,10 +19,12 @@ CAUSALITIES = ("parameter", "input", "output")
 START_VALUES = "start_values.json"
 COPY_GUID = "guid.txt"
 
-# SI base-unit exponents (FMI 2.0 BaseUnit) of every unit an interface may use.
+# SI base-unit exponents (FMI 2.0 BaseUnit, with its factor where the unit is not coherent) of every unit an
+# interface may use.
 UNITS = types.MappingProxyType({
     "1": {},
     "rad": {"rad": 1},
+    "deg": {"rad": 1, "factor": math.pi / 180.0},
     "m": {"m": 1},
     "s": {"s": 1},
     "kg": {"kg": 1},

@@ -8,6 +8,7 @@ from fmpy.fmi1 import FMICallException
 from components.errors import ParameterError
 from fmus.registry import make_block
 
+DISCARD = 2                 # fmi2Discard
 NUMPY_REFUSED = ("parameter 'kernel': a native FMU computes with its compiled C model only; for kernel = \"numpy\" "
                  "build the python flavour (python -m fmus.build --flavour python)")
 
@@ -46,11 +47,12 @@ def initializing(open_fmu, fmu_path, start_time: float = 0.0, **parameters):
 
 
 def fmu_error(inst, call) -> str:
-    """The message the FMU logged when `call` failed (it must fail)."""
+    """The failure the FMU logged when `call` failed (it must fail): its first message of status discard or
+    worse (a failed initialisation logs each further parameter problem after it, fmus/native/fmi2.c)."""
     inst.messages.clear()
     with pytest.raises(FMICallException):
         call()
-    return inst.messages[-1][1]
+    return next(text for status, text in inst.messages if status >= DISCARD)
 
 
 def assert_refused_alike(name: str, inst, parameters: dict) -> None:

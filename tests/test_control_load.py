@@ -314,9 +314,11 @@ def test_six_quadrotors_close_the_loop_exactly_too():
 
 # -- inputs not set yet at the start (FMPy's SSP runner starts every connector at 0.0) -------------
 def started_controller():
-    """A controller initialised on a plant and reference, and its input names."""
+    """A controller initialised on a plant and reference (the defaults: 6.5 m apart, the start check off),
+    and its input names."""
     plant, ref, ctrl = ReducedPlant(), Reference(), LoadController()
     plant.initialize(0.0), ref.initialize(0.0)
+    ctrl.set("start_check", "off")
     connect(ctrl, plant, ref)
     ctrl.initialize(0.0)
     return ctrl, [v.name for v in ctrl.interface.of("input")]

@@ -150,11 +150,13 @@ def test_one_idle_cable_takes_the_idle_rule_in_both(n, j):
 
 # -- the checks and their messages -----------------------------------------------------------------------
 def started(stepped: bool, seed: int = 3) -> list[LoadController]:
-    """Both kernels on the same valid inputs, initialised on them, and stepped once if `stepped`."""
+    """Both kernels on the same valid inputs, initialised on them, and stepped once if `stepped` (a random
+    state is no start: the start check is off)."""
     ctrls = []
     for kernel in KERNELS:
         c = LoadController()
         c.set("kernel", kernel)
+        c.set("start_check", "off")
         for k, v in random_inputs(np.random.default_rng(seed), 4).items():
             c.set(k, v)
         c.initialize(0.0)

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from components.control.load_block import OUTPUTS, LoadController, _names
-from components.errors import NumericalError
+from components.errors import NumericalError, ParameterError
 from components.interface import mat, vec
 from components.manifold import expm_so3
 from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
@@ -117,12 +117,13 @@ def test_outputs_in_initialization_mode_are_the_initial_ones(native):
 
 # -- the inputs' checks ------------------------------------------------------------------------------------
 def started(native, stepped: bool, seed: int = 3):
-    """The FMU and the block on the same valid inputs, initialised, and stepped once if `stepped`."""
+    """The FMU and the block on the same valid inputs, initialised, and stepped once if `stepped` (a random
+    state is no start: the start check is off)."""
     inputs = random_inputs(np.random.default_rng(seed), N)
-    inst = native()
+    inst = native(start_check="off")
     inst.set_values(inputs)
     inst.fmu.exitInitializationMode()
-    b = block("native", **inputs)
+    b = block("native", start_check="off", **inputs)
     b.initialize(0.0)
     if stepped:
         inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
@@ -221,6 +222,89 @@ def test_outputs_that_overflow_are_named_as_the_block_names_them(native):
     assert got == f"{NAME}.do_step(t={STEP!r}, h={STEP!r}) failed: NumericalError: {expected}"
 
 
+# -- the start check ------------------------------------------------------------------------------------------
+def at_start(x=(0.0, 0.0, 5.0), yaw_d=0.0, x_d=(0.0, 0.0, 5.0)) -> dict:
+    """The inputs of a start: the load at rest at x, level, cables vertical; the reference at rest at x_d
+    heading yaw_d (a circle entered at (r, 0) with the tangent heading: yaw_d = 90 degrees)."""
+    c, s = np.cos(yaw_d), np.sin(yaw_d)
+    R_d = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    d = dict(zip(vec("load.x"), x))
+    d.update(zip(vec("ref.x"), x_d))
+    d.update(zip(mat("ref.R"), R_d.ravel().tolist()))
+    return d
+
+
+def judged_alike(native, inputs: dict, **parameters) -> list[str]:
+    """Initialise the FMU and the block on the same start: the same warnings (returned), or the same error."""
+    inst = native(**parameters)
+    inst.set_values(inputs)
+    b = block("native", **parameters, **inputs)
+    try:
+        b.initialize(0.0)
+    except ParameterError as e:
+        assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
+            f"{NAME}.exit_initialization_mode failed: ParameterError: {e}"
+        return [str(e)]
+    inst.fmu.exitInitializationMode()
+    said = b.drain_warnings()
+    assert inst.messages == [(1, w) for w in said]
+    return said
+
+
+START_TAIL = ' (start_check = "error" makes this an error, "off" silences it)'
+
+
+USER_GAINS = dict(k_x=20.0, k_v=20.0, k_R=20.0, k_Omega=20.0)        # the others default
+
+
+def test_a_start_turned_90_degrees_from_the_reference_warns_with_the_figure_and_both_fixes(native):
+    """The user's circle start: the cables are asked for 6.64 N each (their 4.91 N of hover and the moment
+    k_R e_R = 20 N m of the 90 degree turn), within the tension limit; the angle is not."""
+    said = judged_alike(native, at_start(yaw_d=np.pi / 2), **USER_GAINS)
+    assert said == ["LoadController: the start is far from the reference: its attitude is 90 degrees from the "
+                    "reference's (start_check.angle = 30.0 degrees). Fixes: heading = \"fixed\" in the Reference, "
+                    "with yaw = 0 (the load's heading); or a smooth start (ramp_time > 0), from which heading = "
+                    "\"auto\" turns from ramp_from_yaw = 0" + START_TAIL]
+
+
+def test_the_papers_abrupt_start_warns_of_the_distance_and_the_cable_force(native):
+    """The paper's start, 3.37 m from its reference (here at rest), with paper_nominal's gains:
+    F~ = m_L (-k_x e_x + g e3) = [-60, 68, 119.6] N, 150.9 N shared by four cables, of which the allocation
+    asks cable 4 for 41.4 N; in hover each carries m_L g / 4 = 4.905 N."""
+    gains = dict(k_x=20.0, k_v=20.0, k_R=20.0, k_Omega=20.0, k_q=900.0, k_omega=60.0)
+    said = judged_alike(native, at_start(x=(1.5, 2.5, 2.5), x_d=(0.0, 4.2, 5.0)), **gains)
+    assert said == ["LoadController: the start is far from the reference: the load is 3.37 m from the reference's "
+                    "start position (start_check.distance = 0.5 m); cable 4 is asked for 41.4 N against 4.91 N in "
+                    "hover (start_check.tension = 1.0). Fixes: a smooth start from the load in the Reference: "
+                    "ramp_time > 0, ramp_from_point = true, ramp_from = [1.5, 2.5, 2.5]" + START_TAIL]
+
+
+@pytest.mark.parametrize("inputs, parameters", [
+    (at_start(x=(0.0, 0.3, 5.0), yaw_d=np.radians(29.0)), USER_GAINS),              # within the limits
+    (at_start(yaw_d=np.pi / 2), {"start_check": "off"}),
+    (at_start(yaw_d=np.pi / 2), {"start_check.angle": 91.0, **USER_GAINS}),
+    (at_start(x=(0.0, 0.0, 4.0)), {"start_check.distance": 1.5, "start_check.tension": 1e3}),
+])
+def test_a_start_within_its_limits_or_with_the_check_off_is_silent(native, inputs, parameters):
+    assert judged_alike(native, inputs, **parameters) == []
+
+
+def test_start_check_error_fails_initialisation_naming_the_parameter(native):
+    said = judged_alike(native, at_start(yaw_d=-np.pi / 2), start_check="error", **USER_GAINS)
+    assert said == ["parameter 'start_check': the start is far from the reference: its attitude is 90 degrees from "
+                    "the reference's (start_check.angle = 30.0 degrees). Fixes: heading = \"fixed\" in the "
+                    "Reference, with yaw = 0 (the load's heading); or a smooth start (ramp_time > 0), from which "
+                    "heading = \"auto\" turns from ramp_from_yaw = 0 (start_check = \"warn\" makes this a warning, "
+                    "\"off\" silences it)"]
+
+
+def test_connectors_at_zero_are_not_judged_as_a_start(native):
+    """The rest command is out then (its warning says why); the start check waits for nothing."""
+    zeros = dict.fromkeys((v.name for v in LoadController(N).interface.of("input")), 0.0)
+    said = judged_alike(native, zeros)
+    assert len(said) == 1 and "before the first step completed" in said[0]
+
+
 # -- parameters ------------------------------------------------------------------------------------------
 NAN, INF = float("nan"), float("inf")
 BAD_PARAMETERS = [
@@ -230,12 +314,34 @@ BAD_PARAMETERS = [
     dict(k_q=0.0), dict(k_omega=NAN), dict(k_x=-INF), dict(accel_source="Model"), dict(accel_source="it's"),
     dict(accel_source="a\"b'c\t\u00e9\u00a0"), dict(kernel="fortran"), dict(kernel=""),
     dict(m_L=NAN, k_q=0.0, kernel="fortran"), dict(m_Q=-1.0, **{"J_L[3,3]": NAN}),
+    dict(start_check="loud"), {"start_check.distance": 0.0}, {"start_check.angle": NAN},
+    {"start_check.tension": -1.0}, {"start_check": "Warn", "start_check.angle": INF},
 ]
 
 
 @pytest.mark.parametrize("params", BAD_PARAMETERS, ids=range(len(BAD_PARAMETERS)))
 def test_a_bad_parameter_fails_initialisation_with_the_blocks_message(native, params):
     assert_refused_alike(NAME, native(**params), params)
+
+
+def test_a_failed_initialisation_logs_every_parameter_problem_after_the_first(native):
+    """The failure names the first problem (the block's error); each further one follows as an fmi2Error
+    line of the same wording, in model_validate's order."""
+    params = {"m_L": -2.0, "k_q": 0.0, "accel_source": "modle", "start_check.angle": NAN}
+    inst = native(**params)
+    inst.messages.clear()
+    with pytest.raises(Exception):
+        inst.fmu.exitInitializationMode()
+    b = block("native", **params)
+    with pytest.raises(ParameterError) as first:
+        b.initialize(0.0)
+    failed = f"{NAME}.exit_initialization_mode failed: ParameterError: "
+    assert inst.messages == [(3, failed + text) for text in (
+        str(first.value),
+        "parameter 'k_q': gains must be finite and > 0, got 0.0",
+        "parameter 'accel_source': unknown 'modle'; allowed: model, measured",
+        "parameter 'start_check.angle': must be a finite number > 0, got nan")]
+    assert str(first.value) == "parameter 'm_L': must be a finite number > 0, got -2.0"
 
 
 def test_the_numpy_kernel_is_refused_with_the_way_to_it(native):

@@ -16,6 +16,8 @@ CASES = {
     "paper": Trajectory(),
     "paper, smooth start from a point": Trajectory(ramp_time=4.0, ramp_from=(1.5, 2.5, 2.5)),
     "circle": Trajectory("circle", center=(1.0, -2.0, 3.0), radius=2.0, speed=-1.5, ramp_time=2.0, yaw=0.3),
+    "circle, auto heading from a turned load": Trajectory("circle", radius=2.0, speed=1.5, ramp_time=2.0,
+                                                          ramp_from_yaw=-2.5),
     "line": Trajectory("line", center=(0.0, 1.0, 2.0), direction=(1.0, 1.0, 0.5), speed=0.8, ramp_time=1.5),
     "hover": Trajectory("hover", center=(0.5, 0.5, 2.0), yaw=1.0),
 }
@@ -92,6 +94,32 @@ def test_fixed_heading_and_hover():
     assert np.allclose(d["R"], np.eye(3)) and np.allclose(d["v"], [0, 0, 1])
 
 
+def test_auto_heading_with_a_smooth_start_begins_at_the_loads_heading():
+    """The user's circle (entered at (r, 0), where the tangent heads 90 degrees): heading = "auto" with a
+    smooth start begins at ramp_from_yaw, turning the short way (|turn| <= pi), and from the ramp's end on
+    is the tangent heading; "tangent" keeps the paper's heading from t = 0."""
+    T = 2.0
+    circle = dict(kind="circle", center=(0.0, 0.0, 5.0), radius=1.0, speed=0.5, ramp_time=T, ramp_from=(0.0, 0.0, 5.0))
+    tangent = Trajectory(heading="tangent", **circle)
+    assert np.allclose(tangent.evaluate(0.0)["R"], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], rtol=0, atol=1e-15)
+    for start in (0.0, 3.0, -2.5, 0.5 * math.pi + math.pi):
+        auto = Trajectory(ramp_from_yaw=start, **circle)
+        turn = auto.heading_offset
+        assert abs(turn) <= math.pi and math.isclose(math.remainder(turn - (start - 0.5 * math.pi), 2 * math.pi), 0.0,
+                                                     abs_tol=1e-15)
+        d0 = auto.evaluate(0.0)
+        c, s = math.cos(start), math.sin(start)
+        assert np.allclose(d0["R"], [[c, -s, 0], [s, c, 0], [0, 0, 1]], rtol=0, atol=1e-15), start
+        assert all(np.max(np.abs(d0[name])) <= 1e-15 for name in RATE_NAMES)      # at rest, as x_d
+        for t in (T, T + 1.7):
+            assert np.allclose(auto.evaluate(t)["R"], tangent.evaluate(t)["R"], rtol=0, atol=1e-15)
+            assert np.allclose(auto.evaluate(t)["Omega"], tangent.evaluate(t)["Omega"], rtol=0, atol=1e-15)
+    # no smooth start, or another heading rule: nothing fades
+    assert Trajectory(kind="circle", ramp_from_yaw=1.0).heading_offset == 0.0
+    assert Trajectory(heading="fixed", ramp_from_yaw=1.0, **circle).heading_offset == 0.0
+    assert Trajectory(heading="tangent", ramp_from_yaw=1.0, **circle).heading_offset == 0.0
+
+
 @pytest.mark.parametrize("kw, name", [
     (dict(kind="spiral"), "trajectory"), (dict(heading="north"), "heading"),
     (dict(kind="circle", radius=0.0), "radius"), (dict(ramp_time=-1.0), "ramp_time"),
@@ -149,9 +177,10 @@ def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back(k
 #              trajectory: max |psi'|, the path's angular rate (0.4 pi for paper, |speed| / radius for
 #              circle), 1 / ramp_time (the warped clock's derivatives grow as ramp_time^-k);
 #   heading:   (1 + W)^k for Omega ... dddOmega (psi's derivatives: sums of terms ~ W^k that cancel
-#              to 0 on a steady circle), 1 + pi + |yaw| for R (cos, sin of psi = atan2 + yaw).
-# Measured max over 1000 seeded trajectories (seeds 0-999, 105 times each): 4.4 U (dddOmega); the
-# position derivatives came out bitwise equal. TOL = 64 is 14 times that.
+#              to 0 on a steady circle), 1 + 2 pi + |yaw| for R (cos, sin of psi = atan2 + yaw + the
+#              smooth start's heading turn, |turn| <= pi).
+# Measured max over 1000 seeded trajectories (seeds 0-999, 105 times each, random ramp_from_yaw): 6.9 U
+# (dddOmega); the position derivatives came out bitwise equal. TOL = 64 is 9 times that.
 TOL = 64
 U = np.finfo(float).eps
 GROUPS = [(n, vec(f"ref.{n}")) for n in POS_NAMES] + [("R", mat("ref.R"))] + [(n, vec(f"ref.{n}")) for n in RATE_NAMES]
@@ -167,6 +196,7 @@ def random_trajectory(rng) -> dict:
     if rng.random() < 0.5:
         p["ramp_from_point"] = True
         vectors["ramp_from"] = rng.normal(size=3) * 3.0
+    p["ramp_from_yaw"] = float(rng.uniform(-4.0, 4.0))
     p.update({f"{name}[{i}]": float(x) for name, v in vectors.items() for i, x in enumerate(v, 1)})
     return p
 
@@ -192,7 +222,7 @@ def scales(params: dict, ref: np.ndarray) -> np.ndarray:
     path_rate = {"paper": 0.4 * np.pi, "circle": abs(params["speed"]) / params["radius"]}.get(params["trajectory"], 0.0)
     W = max(np.max(np.abs(ref[:, 6])), 1.0 / T if T > 0 else 0.0, path_rate)      # ref[:, 6]: Omega
     L = 1.0 + np.max(np.abs(ref[:, 0]))
-    return np.array([L * (1.0 + W)**k for k in range(5)] + [1.0 + np.pi + abs(params["yaw"])]
+    return np.array([L * (1.0 + W)**k for k in range(5)] + [1.0 + 2.0 * np.pi + abs(params["yaw"])]
                     + [(1.0 + W)**k for k in range(1, 5)])
 
 

@@ -33,6 +33,7 @@ from ..plant.params import PlantParams
 from .load import GAIN_NAMES, LoadGains, LoadLaw, LoadState, reference_series
 from .load_native import INPUT_NOT_FINITE, OFF_MANIFOLD, OK, OUTPUT_GROUPS, OUTPUT_NOT_FINITE, LoadKernel, input_names
 from .reference import POS_NAMES, RATE_NAMES, reference_outputs
+from .start_check import LIMITS, MODES, check_limits, judge, start_report
 
 GAIN_DOC = {
     "k_x": ("1/s2", "load position gain (paper: 600)"),
@@ -77,6 +78,11 @@ def load_interface(n: int = 4) -> Interface:
     params.append(Variable("accel_source", "parameter", "model", "",
                            "load acceleration in a_j: 'model' (closed-loop, exact on the reduced model) or "
                            "'measured' (the plant's load.a, load.dOmega)", "String"))
+    params.append(Variable("start_check", "parameter", MODES[0], "",
+                           f"a start far from the reference (the limits below) at initialisation: {', '.join(MODES)}",
+                           "String"))
+    params += [Variable(name, "parameter", default, unit, f"start_check's limit on {what}")
+               for name, default, unit, what in LIMITS]
     params.append(native.kernel_variable())
     state = vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a") + vec("load.dOmega")
     for j in range(1, n + 1):
@@ -133,11 +139,13 @@ class LoadController(Block):
     def setup(self, start_time: float) -> None:
         self.prepare()
         self.evaluate()
+        self.check_start()
 
     def prepare(self) -> None:
         """The law, the native kernel if asked for (None: numpy) and the rest command, from the parameters."""
         kernel = native.check_kernel(self.values["kernel"])
         self._law = self.law()
+        self._start_mode, self._start_limits = check_limits(self.values)
         self._kernel = LoadKernel(self._law) if kernel == "native" else None
         self._rest = self.rest_command()
 
@@ -148,6 +156,18 @@ class LoadController(Block):
         d = {k: zero for k in POS_NAMES + RATE_NAMES}
         d["R"] = np.eye(3)
         return self.output_values(self._law(rest, reference_series(d)))
+
+    def check_start(self) -> None:
+        """The start check (start_check.py) on the inputs of initialisation, unless they are not valid yet
+        (the rest command is out then, and its warning says why)."""
+        s, d = self.split(self.input_array())
+        if self.input_problem(s, d) is not None:
+            return
+        names = _names("mu_d", "n", self.n)
+        asked = np.array([self.values[k] for k in names]).reshape(self.n, 3)
+        hover = np.array([self._rest[k] for k in names]).reshape(self.n, 3)
+        report = start_report(s.x, s.R, d["x"], d["R"], asked, hover, self._start_limits)
+        judge(self.interface.model_name, self._start_mode, report, self.warn)
 
     def do_step(self, t: float, h: float) -> None:
         self.evaluate()

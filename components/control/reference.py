@@ -11,7 +11,10 @@ Trajectories (parameter `trajectory`):
 - "circle": x_d = center + radius [cos(w t), sin(w t), 0], w = speed / radius.
 Heading (`heading`): "tangent" is the paper's R_d = [v/|v|, e3 x v/|e3 x v|, e3] with v the
 horizontal part of the path tangent (the paper's v is horizontal), plus the offset `yaw`;
-"fixed" is R_d = Rz(yaw); "auto" is "tangent" unless the path has no horizontal tangent.
+"fixed" is R_d = Rz(yaw); "auto" is "tangent" unless the path has no horizontal tangent, and with a
+smooth start it begins at `ramp_from_yaw` (the load's own heading, 0 for a level load) rather than
+at the tangent's: a circle entered at (r, 0) would otherwise ask for a 90 degree turn at t = 0. The
+turn, wrapped into [-pi, pi], fades out as the position offset does (1 - S(t/T) below).
 Smooth start (`ramp_time` T > 0): the path is run on a warped clock x_d(t) = path(phi(t)) with
 phi' = s(t/T), s(x) = 35x^4 - 84x^5 + 70x^6 - 20x^7 rising from 0 to 1 with its first three
 derivatives zero at both ends. So x_d starts at rest (v, a, jerk, snap = 0) at t = 0, reaches
@@ -78,6 +81,7 @@ class Trajectory:
     heading: str = "auto"
     yaw: float = 0.0
     ramp_from: tuple | None = None      # start point of the smooth start (None: the path's own)
+    ramp_from_yaw: float = 0.0          # heading the smooth start begins at, for heading = "auto"
 
     def __post_init__(self):
         if self.kind not in TRAJECTORIES:
@@ -108,6 +112,17 @@ class Trajectory:
     def heads_along_tangent(self) -> bool:
         """The heading follows the path's tangent (else it is the fixed yaw)."""
         return not (self.heading == "fixed" or (self.heading == "auto" and not self.has_tangent))
+
+    @property
+    def heading_offset(self) -> float:
+        """The start heading's turn that the smooth start fades out: ramp_from_yaw minus the tangent heading
+        at t = 0, wrapped into [-pi, pi]; 0 unless heading = "auto" follows the tangent with a smooth start.
+        Scalar libm arithmetic, as the C model (components/native/models/reference.c) computes it."""
+        if self.heading != "auto" or not self.heads_along_tangent or not self.ramp_time > 0.0:
+            return 0.0
+        tangent = self.path(lift(0.0, 0))[1].value
+        start = math.atan2(float(tangent[1]), float(tangent[0])) + self.yaw
+        return math.remainder(self.ramp_from_yaw - start, 2.0 * math.pi)
 
     def path(self, phi: Taylor) -> tuple[Taylor, Taylor]:
         """Position and a tangent (any positive multiple of d path / d phi) on the clock phi."""
@@ -140,7 +155,11 @@ class Trajectory:
         if not self.heads_along_tangent:
             psi = [self.yaw] + [0.0] * ORDER
         else:
-            psi = atan2(tangent[1], tangent[0]).derivs()
+            heading = atan2(tangent[1], tangent[0])
+            turn = self.heading_offset
+            if turn != 0.0:
+                heading = heading + fade(t, self.ramp_time) * turn
+            psi = heading.derivs()
             psi[0] = psi[0] + self.yaw
         out["R"] = axis_rotation(2, np.asarray(psi[0]))
         for name, p in zip(RATE_NAMES, psi[1:]):
@@ -180,6 +199,8 @@ def _interface() -> Interface:
         *variables(vec("ramp_from"), "parameter", [0.0, 0.0, 0.0], "m", "start point of the smooth start"),
         Variable("heading", "parameter", d.heading, "", f"one of {', '.join(HEADINGS)}", "String"),
         Variable("yaw", "parameter", d.yaw, "rad", "fixed heading, or offset to the tangent heading"),
+        Variable("ramp_from_yaw", "parameter", d.ramp_from_yaw, "rad",
+                 "heading = 'auto' with a smooth start: the heading it begins at (the load's initial heading)"),
         native.kernel_variable(),
     ]
     return Interface(model_name="Reference", description="Desired load trajectory with analytic derivatives.",
@@ -199,9 +220,9 @@ class Reference(Block):
                 raise ParameterError(name, f"must be a string, got {v[name]!r}")
         c = self.param_vector(vec("center"))
         d = self.param_vector(vec("direction"))
-        radius, speed, ramp, yaw = self.param_vector(["radius", "speed", "ramp_time", "yaw"])
+        radius, speed, ramp, yaw, start_yaw = self.param_vector(["radius", "speed", "ramp_time", "yaw", "ramp_from_yaw"])
         start = tuple(self.param_vector(vec("ramp_from"))) if v["ramp_from_point"] else None
-        return Trajectory(v["trajectory"], tuple(c), tuple(d), radius, speed, ramp, v["heading"], yaw, start)
+        return Trajectory(v["trajectory"], tuple(c), tuple(d), radius, speed, ramp, v["heading"], yaw, start, start_yaw)
 
     def build(self) -> None:
         """The trajectory, and for kernel = "native" its compiled kernel (else None)."""

@@ -13,7 +13,7 @@ from ..errors import ParameterError
 from .kernels import Preloaded
 from .taylor import lift
 
-N_PARAMS, N_OUT = 16, 36
+N_PARAMS, N_OUT = 17, 36
 
 
 LIBRARY = Preloaded("reference", [N_PARAMS, N_OUT], {"reference_evaluate": 3})   # at import: kernels.py says why
@@ -27,7 +27,8 @@ class ReferenceKernel:
         d = np.asarray(traj.direction, dtype=float)
         d = d / np.linalg.norm(d) if traj.kind == "line" else np.zeros(3)
         self.params = np.array([kinds.index(traj.kind), traj.heads_along_tangent, traj.ramp_time, traj.yaw, fade,
-                                traj.speed, traj.radius, *traj.center, *d, *offset], dtype=float)
+                                traj.speed, traj.radius, *traj.center, *d, *offset, traj.heading_offset],
+                               dtype=float)
         self._t = np.zeros(1)
         self.out = np.zeros(N_OUT)
         self._args = tuple(native.pointer(x) for x in (self.params, self._t, self.out))

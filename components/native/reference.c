@@ -8,7 +8,8 @@
    Buffers (float64; components/control/reference_native.py mirrors them):
      p    KIND (0 paper, 1 hover, 2 line, 3 circle), TANGENT (1: heading along the path's tangent,
           0: fixed), RAMP (ramp_time, 0: none), YAW, FADE (1: fade OFFSET out over the ramp),
-          SPEED, RADIUS, CENTER (3), DIR (3, normalized), OFFSET (3: ramp_from - path(0));
+          SPEED, RADIUS, CENTER (3), DIR (3, normalized), OFFSET (3: ramp_from - path(0)),
+          TURN (the start heading's offset that fades out with the ramp; 0: none);
      t    the time;
      out  x, v, a, j, s (3 each), R (9, row-major), Omega, dOmega, ddOmega, dddOmega (3 each):
           the block's output order.
@@ -19,7 +20,7 @@ enum { REF_OK = 0, REF_BAD_KIND = 1 };
 enum { ORDER = 4, N = ORDER + 1 };
 enum { K_PAPER, K_HOVER, K_LINE, K_CIRCLE };
 enum { P_KIND, P_TANGENT, P_RAMP, P_YAW, P_FADE, P_SPEED, P_RADIUS, P_CENTER, P_DIR = P_CENTER + 3,
-       P_OFFSET = P_DIR + 3, NP = P_OFFSET + 3 };
+       P_OFFSET = P_DIR + 3, P_TURN = P_OFFSET + 3, NP = P_TURN + 1 };
 enum { O_X = 0, O_R = 15, O_OMEGA = 24, NOUT = 36 };
 
 static const double PI = 3.141592653589793;
@@ -180,8 +181,8 @@ int reference_evaluate(const double *p, const double *t, double *out) {
     double phi[N], pos[3][N], tan[2][N], psi[N], f[N];
     warped_time(*t, p[P_RAMP], phi);
     if (path(p, phi, pos, tan)) return REF_BAD_KIND;
+    if (p[P_FADE] != 0.0 || p[P_TURN] != 0.0) fade(*t, p[P_RAMP], f);
     if (p[P_FADE] != 0.0) {
-        fade(*t, p[P_RAMP], f);
         for (int i = 0; i < 3; i++)
             for (int k = 0; k < N; k++) pos[i][k] = pos[i][k] + f[k] * p[P_OFFSET + i];
     }
@@ -189,6 +190,8 @@ int reference_evaluate(const double *p, const double *t, double *out) {
         for (int i = 0; i < 3; i++) out[O_X + 3 * k + i] = pos[i][k] * FACTORIAL[k];
     if (p[P_TANGENT] != 0.0) {
         atan2_series(tan[1], tan[0], psi);
+        if (p[P_TURN] != 0.0)
+            for (int k = 0; k < N; k++) psi[k] = psi[k] + f[k] * p[P_TURN];
         for (int k = 0; k < N; k++) psi[k] = psi[k] * FACTORIAL[k];
         psi[0] = psi[0] + p[P_YAW];
     } else {

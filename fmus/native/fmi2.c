@@ -398,6 +398,17 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
     return fmi2OK;
 }
 
+/* After a setup failed with a ParameterError: each further problem of the parameter values, worded as the
+   failure is ("<Model>.exit_initialization_mode failed: ParameterError: parameter '<name>': <text>"), so a
+   host sees them all at once (the failure itself named the first) */
+static void log_other_problem(void *ctx, const char *name, const char *text) {
+    Instance *c = ctx;
+    char message[QL_MESSAGE_MAX + 256];
+    snprintf(message, sizeof message, "ParameterError: parameter '%s': %s", name, text);
+    if (strcmp(message, c->m.message) != 0)
+        say(c, fmi2Error, "%s.exit_initialization_mode failed: %s", MODEL_IDENTIFIER, message);
+}
+
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     Instance *c = comp;
     if (c->f.mode != MODE_INITIALIZATION) return not_now(c, "fmi2ExitInitializationMode");
@@ -407,7 +418,9 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     QlStatus s = model_setup(&c->m);
     if (s != QL_OK) {
         c->f.mode = MODE_ERROR;
-        return failed(c, "exit_initialization_mode", QL_ERROR);
+        failed(c, "exit_initialization_mode", QL_ERROR);
+        if (c->m.error_kind == QL_PARAMETER_ERROR) model_validate(&c->m, log_other_problem, c);
+        return fmi2Error;
     }
     c->m.initialized = 1;
     c->f.stale = MODEL_FEEDTHROUGH;

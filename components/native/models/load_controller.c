@@ -29,6 +29,8 @@ enum { HEAD = 14, PAR_J = HEAD, PAR_JINV = PAR_J + 9, PAR_R = PAR_JINV + 9, PAR_
 typedef char lc_par_size_[PAR_PINV + 18 * QL_N == LC_PAR ? 1 : -1];
 
 static const char *const ACCEL_SOURCES[] = {"model", "measured", NULL};
+static const char *const START_MODES[] = {"warn", "error", "off", NULL};
+enum { START_WARN, START_ERROR, START_OFF };
 static const char *const GAIN_NAMES[] = {"k_x", "k_v", "k_R", "k_Omega", "k_q", "k_omega"};
 static const char REST[] = "the outputs are the rest command (load at rest, level, cables vertical)";
 
@@ -81,7 +83,11 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
             problem(ctx, GAIN_NAMES[i], text);
             bad++;
         }
-    return bad + (ql_check_choice(problem, ctx, "accel_source", "", m->s.accel_source, ACCEL_SOURCES) < 0);
+    bad += ql_check_choice(problem, ctx, "accel_source", "", m->s.accel_source, ACCEL_SOURCES) < 0;
+    bad += ql_check_choice(problem, ctx, "start_check", "", m->s.start_check, START_MODES) < 0;
+    return bad + ql_check_positive(problem, ctx, "start_check.distance", m->r.start_check_distance, 0) +
+           ql_check_positive(problem, ctx, "start_check.angle", m->r.start_check_angle, 0) +
+           ql_check_positive(problem, ctx, "start_check.tension", m->r.start_check_tension, 0);
 }
 
 /* load.c's par: n, accel_measured, MANIFOLD_TOL, MU_MIN, m_L, m_Q, L, g, gains, J_L, J_inv, r, P_pinv */
@@ -193,13 +199,91 @@ static QlStatus rest_command(Model *m) {
     return rc == LOAD_OUTPUT_NOT_FINITE ? output_not_finite(m, m->st.rest) : QL_OK;
 }
 
+/* -- the start check: components/control/start_check.py, in its order and wording ------------------ */
+
+static double norm_of(const double *x) {
+    double s = 0.0;
+    for (int i = 0; i < 3; i++) s += x[i] * x[i];
+    return sqrt(s);
+}
+
+/* attitude_angle: the rotation angle of R_d^T R in degrees */
+static double attitude_angle(const double R[3][3], const double Rd[3][3]) {
+    double trace = 0.0;
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) trace += Rd[k][i] * R[k][i];
+    return acos(fmin(1.0, fmax(-1.0, 0.5 * (trace - 1.0)))) * (180.0 / 3.141592653589793);
+}
+
+/* the figures beyond their limits into far, the fixes into fixes ("; or " between them) */
+static void start_figures(const Model *m, char *far, size_t far_size, char *fixes, size_t fixes_size) {
+    const Reals *r = &m->r;
+    char b[3][QL_REPR_MAX], list[256];
+    double d2 = 0.0;
+    for (int i = 0; i < 3; i++) d2 += (r->load_x[i] - r->ref_x[i]) * (r->load_x[i] - r->ref_x[i]);
+    double distance = sqrt(d2), angle = attitude_angle(r->load_R, r->ref_R);
+    const char *sep = "";
+    if (distance > r->start_check_distance) {
+        snprintf(far, far_size, "the load is %s m from the reference's start position (start_check.distance = %s m)",
+                 ql_g(distance, 3, b[0]), ql_repr(r->start_check_distance, b[1]));
+        snprintf(fixes, fixes_size, "a smooth start from the load in the Reference: ramp_time > 0, ramp_from_point = "
+                 "true, ramp_from = %s", ql_repr_list(r->load_x, 3, list, sizeof list));
+        sep = "; ";
+    }
+    if (angle > r->start_check_angle) {
+        double heading = atan2(r->load_R[1][0], r->load_R[0][0]) + 0.0;
+        size_t at = strlen(far), fat = strlen(fixes);
+        snprintf(far + at, far_size - at, "%sits attitude is %s degrees from the reference's (start_check.angle = %s "
+                 "degrees)", sep, ql_g(angle, 3, b[0]), ql_repr(r->start_check_angle, b[1]));
+        ql_g(heading, 4, b[2]);
+        snprintf(fixes + fat, fixes_size - fat, "%sheading = \"fixed\" in the Reference, with yaw = %s (the load's "
+                 "heading); or a smooth start (ramp_time > 0), from which heading = \"auto\" turns from ramp_from_yaw "
+                 "= %s", fat ? "; or " : "", b[2], b[2]);
+        sep = "; ";
+    }
+    Reals rest = m->r;
+    ql_scatter((double *)&rest, QL_OUTPUT, m->st.rest);
+    int worst = 0;
+    double asked[QL_N], hover[QL_N], departure[QL_N];
+    for (int j = 0; j < QL_N; j++) {
+        asked[j] = norm_of(r->ctrl_mu_d[j]);
+        hover[j] = norm_of(rest.ctrl_mu_d[j]);
+        departure[j] = fabs(asked[j] - hover[j]) / hover[j];
+        if (departure[j] > departure[worst]) worst = j;
+    }
+    if (departure[worst] > r->start_check_tension) {
+        size_t at = strlen(far);
+        snprintf(far + at, far_size - at, "%scable %d is asked for %s N against %s N in hover (start_check.tension = %s)",
+                 sep, worst + 1, ql_g(asked[worst], 3, b[0]), ql_g(hover[worst], 3, b[1]),
+                 ql_repr(r->start_check_tension, b[2]));
+        if (!fixes[0])
+            snprintf(fixes, fixes_size, "a smooth start (ramp_time > 0), or smaller load gains k_x, k_v, k_R, k_Omega");
+    }
+}
+
+/* start_check.judge on the inputs of initialisation (valid ones: else the rest command is out) */
+static QlStatus check_start(Model *m) {
+    char problem[256], far[1024] = "", fixes[1024] = "";
+    int mode = ql_choice(m->s.start_check, START_MODES);
+    if (mode == START_OFF || input_problem(m, problem, sizeof problem)) return QL_OK;
+    start_figures(m, far, sizeof far, fixes, sizeof fixes);
+    if (!far[0]) return QL_OK;
+    if (mode == START_ERROR)
+        return ql_parameter_error(m, "start_check", "the start is far from the reference: %s. Fixes: %s (start_check = "
+                                  "\"warn\" makes this a warning, \"off\" silences it)", far, fixes);
+    ql_warn(m, "%s: the start is far from the reference: %s. Fixes: %s (start_check = \"error\" makes this an error, "
+            "\"off\" silences it)", MODEL_IDENTIFIER, far, fixes);
+    return QL_OK;
+}
+
 /* -- the model API -------------------------------------------------------------------------------- */
 
 QlStatus model_setup(Model *m) {
     QlStatus s = ql_validate_first(m);
     if (s == QL_OK) s = build(m);
     if (s == QL_OK) s = rest_command(m);
-    return s == QL_OK ? evaluate(m) : s;
+    if (s == QL_OK) s = evaluate(m);
+    return s == QL_OK ? check_start(m) : s;
 }
 
 QlStatus model_step(Model *m, double t, double h) {

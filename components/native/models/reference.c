@@ -24,8 +24,8 @@ static const char *const HEADINGS[] = {"auto", "tangent", "fixed", NULL};
 enum { H_AUTO, H_TANGENT, H_FIXED };
 /* reference.c's p */
 enum { P_KIND, P_TANGENT, P_RAMP, P_YAW, P_FADE, P_SPEED, P_RADIUS, P_CENTER, P_DIR = P_CENTER + 3,
-       P_OFFSET = P_DIR + 3 };
-typedef char ref_params_size_[P_OFFSET + 3 == REF_PARAMS ? 1 : -1];
+       P_OFFSET = P_DIR + 3, P_TURN = P_OFFSET + 3 };
+typedef char ref_params_size_[P_TURN + 1 == REF_PARAMS ? 1 : -1];
 
 static const double PI = 3.141592653589793;   /* math.pi */
 
@@ -86,7 +86,8 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     int bad_direction = finite_vector(problem, ctx, "direction", r->direction);
     bad += bad_direction + ql_check_finite(problem, ctx, "radius", r->radius) +
            ql_check_finite(problem, ctx, "speed", r->speed) +
-           ql_check_finite(problem, ctx, "ramp_time", r->ramp_time) + ql_check_finite(problem, ctx, "yaw", r->yaw);
+           ql_check_finite(problem, ctx, "ramp_time", r->ramp_time) + ql_check_finite(problem, ctx, "yaw", r->yaw) +
+           ql_check_finite(problem, ctx, "ramp_from_yaw", r->ramp_from_yaw);
     if (m->b.ramp_from_point) bad += finite_vector(problem, ctx, "ramp_from", r->ramp_from);
     int kind = ql_check_choice(problem, ctx, "trajectory", "trajectory ", m->s.trajectory, TRAJECTORIES);
     int heading = ql_check_choice(problem, ctx, "heading", "heading ", m->s.heading, HEADINGS);
@@ -94,32 +95,48 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     return bad + ql_check_kernel(problem, ctx, m->s.kernel);                     /* Reference.build */
 }
 
-/* Trajectory.path(phi = 0)'s position, computed as path() computes it */
-static void start_point(int kind, const double *p, double *x) {
+/* Trajectory.path(phi = 0)'s position x and tangent (x, y components), computed as path() computes them */
+static void path_start(int kind, const double *p, double *x, double *tangent) {
     const double *c = p + P_CENTER, *d = p + P_DIR, phi = 0.0;
     switch (kind) {
     case K_PAPER:
         x[0] = sin(phi * (0.4 * PI)) * 1.2;
         x[1] = cos(phi * (0.2 * PI)) * 4.2;
         x[2] = 5.0;
+        tangent[0] = cos(phi * (0.4 * PI)) * (0.48 * PI);
+        tangent[1] = sin(phi * (0.2 * PI)) * (-0.84 * PI);
         break;
     case K_LINE:
         for (int i = 0; i < 3; i++) x[i] = phi * p[P_SPEED] * d[i] + c[i];
+        tangent[0] = d[0];
+        tangent[1] = d[1];
         break;
     case K_CIRCLE: {
-        double w = p[P_SPEED] / p[P_RADIUS];
+        double w = p[P_SPEED] / p[P_RADIUS], sign = w >= 0.0 ? 1.0 : -1.0;
         x[0] = cos(phi * w) * p[P_RADIUS] + c[0];
         x[1] = sin(phi * w) * p[P_RADIUS] + c[1];
         x[2] = c[2];
+        tangent[0] = sin(phi * w) * -sign;
+        tangent[1] = cos(phi * w) * sign;
         break;
     }
     default:
         v3_copy(c, x);
+        tangent[0] = 1.0;
+        tangent[1] = 0.0;
     }
 }
 
+/* Trajectory.heading_offset: ramp_from_yaw minus the tangent heading at t = 0, wrapped into [-pi, pi],
+   for heading = "auto" along the tangent with a smooth start; else 0 */
+static double heading_offset(const Model *m, int heading, int tangent, const double *along) {
+    if (heading != H_AUTO || !tangent || !(m->r.ramp_time > 0.0)) return 0.0;
+    return remainder(m->r.ramp_from_yaw - (atan2(along[1], along[0]) + m->r.yaw), 2.0 * PI);
+}
+
 /* ReferenceKernel's parameters: kind, heads along the tangent, ramp_time, yaw, fade, speed, radius,
-   center, the line's unit direction (else 0), the faded offset ramp_from - path(0) (else 0) */
+   center, the line's unit direction (else 0), the faded offset ramp_from - path(0) (else 0), the
+   faded heading offset */
 static void build(Model *m) {
     const Reals *r = &m->r;
     double *p = m->st.p;
@@ -129,10 +146,11 @@ static void build(Model *m) {
     const double head[P_CENTER] = {kind, tangent, r->ramp_time, r->yaw, fade, r->speed, r->radius};
     memcpy(p, head, sizeof head);
     v3_copy(r->center, p + P_CENTER);
-    double norm = v3_norm(r->direction), x0[3];
+    double norm = v3_norm(r->direction), x0[3], along[2];
     for (int i = 0; i < 3; i++) p[P_DIR + i] = kind == K_LINE ? r->direction[i] / norm : 0.0;
-    start_point(kind, p, x0);
+    path_start(kind, p, x0, along);
     for (int i = 0; i < 3; i++) p[P_OFFSET + i] = fade ? r->ramp_from[i] - x0[i] : 0.0;
+    p[P_TURN] = heading_offset(m, heading, tangent, along);
 }
 
 static QlStatus publish(Model *m, double t) {

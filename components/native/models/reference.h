@@ -2,7 +2,7 @@
 #ifndef QL_REFERENCE_H
 #define QL_REFERENCE_H
 
-#define REF_PARAMS 16          /* reference.c's p (its header lays it out) */
+#define REF_PARAMS 17          /* reference.c's p (its header lays it out) */
 
 typedef struct {
     double p[REF_PARAMS];
