@@ -257,9 +257,14 @@ class Master:
         if self.m % self.record_every == 0 or self.m == self.total:
             self._record(self.m)
 
-    def run(self) -> None:
-        while self.m < self.total:
-            self.step()
+    def run(self, stop=None) -> None:
+        """Step to the end, or, given `stop`, until stop() is true between two base steps."""
+        if stop is None:
+            while self.m < self.total:
+                self.step()
+        else:
+            while self.m < self.total and not stop():
+                self.step()
 
     def terminate(self) -> None:
         """fmi2Terminate every instance, at the end of a completed run."""

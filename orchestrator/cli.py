@@ -12,6 +12,8 @@ from pathlib import Path
 from components.errors import QuadloadError
 
 from .backends import BACKENDS
+from .signals import Interrupted, exit_status, interrupts, stop_requests
+from .signals import name as signal_name
 from .timebase import to_seconds
 
 PROG = "quadload"
@@ -26,12 +28,21 @@ def _run(args) -> int:
     def warn(text):  # as they come, once each (the bar, if any, is redrawn below)
         print(("\r\033[K" if show else "") + f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
 
-    result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
-                          observers=[ProgressBar()] if show else [], on_warning=warn)
+    with stop_requests() as stop:
+        result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
+                              observers=[ProgressBar()] if show else [], on_warning=warn, on_notice=_note,
+                              stop=stop, then=_figures)
+    if result.status == "interrupted":
+        print(f"{PROG}: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
+        return exit_status(result.signal)
     if result.status != "ok":
-        print(f"{PROG}: run failed: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
+        print(f"{PROG}: run failed: {result.error}" + ("" if str(result.folder) in result.error else
+              f" (what was recorded is in {result.folder})"), file=sys.stderr)
         return 1
-    _figures(result.folder)
+    if stop():
+        print(f"{PROG}: interrupted by {signal_name(stop.signum)} after the run completed, before its figures "
+              f"(the results are in {result.folder})", file=sys.stderr)
+        return exit_status(stop.signum)
     m = result.summary["metrics"]
     print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
     if result.summary.get("scores"):
@@ -40,11 +51,19 @@ def _run(args) -> int:
     return 0
 
 
-def _figures(folder) -> None:
+def _note(text) -> None:
+    print(f"{PROG}: note: {text}", file=sys.stderr, flush=True)
+
+
+def _warn(text) -> None:
+    print(f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
+
+
+def _figures(folder, claim) -> None:
     """The paper's figures beside the CSV; a plotting problem must not turn a good run into a failure."""
     from .figures import paper_figures
     try:
-        paper_figures(folder)
+        paper_figures(folder, claim)
     except Exception as e:  # noqa: BLE001 - reported, the run's results stand
         print(f"{PROG}: warning: figures not written: {type(e).__name__}: {e}", file=sys.stderr)
 
@@ -57,7 +76,7 @@ def _study(args) -> int:
     command = "quadload study " + " ".join(shlex.quote(str(f)) for f in args.sweeps) + f" --out {shlex.quote(str(args.out))}" \
         + (" --quick" if args.quick else "")
     report = study(args.sweeps, args.out, args.quick, args.workers, args.scheduler, args.fmus, args.backend,
-                   CaseBar() if not args.quiet and sys.stderr.isatty() else None, command)
+                   CaseBar() if not args.quiet and sys.stderr.isatty() else None, command, on_notice=_note)
     print(report)
     return 0
 
@@ -79,17 +98,37 @@ def _check(args) -> int:
 
 def _plot(args) -> int:
     from .figures import paper_figures
-    from .plot import plot
-    print(plot(args.results, args.out, args.variables))
-    if not args.variables and Path(args.results).is_dir():
-        for f in paper_figures(args.results):
-            print(f)
+    from .lock import folder_lock
+    from .plot import plot, plot_target
+    from .results import load_summary
+    from .run_folder import claim
+
+    results = Path(args.results)
+    if not results.exists():
+        raise FileNotFoundError(f"no such results folder or file: {results}")
+    folder = results if results.is_dir() else results.parent
+    said = set()
+
+    def warn_once(text):  # the plot and the figures read the same CSV
+        if text not in said:
+            said.add(text)
+            _warn(text)
+
+    with folder_lock(folder, "plot", _note, create=False):
+        load_summary(folder, warn_once)
+        target = plot_target(results, args.out)
+        if target.parent.resolve() == folder.resolve():
+            claim(folder, target.name)
+        print(plot(results, target, args.variables, on_warning=warn_once))
+        if not args.variables and results.is_dir():
+            for f in paper_figures(results, lambda name: claim(folder, name), warn_once):
+                print(f)
     return 0
 
 
 def _export(args) -> int:
     from .export import export_scenario
-    result = export_scenario(args.scenario, args.out, args.set, args.fmus)
+    result = export_scenario(args.scenario, args.out, args.set, args.fmus, on_notice=_note)
     for w in result.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
     for path in sorted({*result.fmus.values(), result.osp, result.ssp}):
@@ -172,7 +211,11 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.func(args)
+        with interrupts():
+            return args.func(args)
+    except Interrupted as e:
+        print(f"{PROG}: interrupted by {signal_name(e.signum)}", file=sys.stderr)
+        return exit_status(e.signum)
     except (QuadloadError, OSError, ValueError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1

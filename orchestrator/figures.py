@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plot import read_results
+from .atomic import save_figure
+from .results import read_results
 
 LOAD, REF = "plant.load.x[{}]", "ref.ref.x[{}]"
 AXES = ("x", "y", "z")
@@ -29,19 +30,23 @@ def _count(columns, template):
     return n
 
 
-def paper_figures(results: Path) -> list[Path]:
+def paper_figures(results: Path, claim=None, on_warning=None) -> list[Path]:
+    """The figures written (each whole, through a temporary name); claim(name), if given, hears of
+    each before it is written."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     folder = Path(results)
-    columns, data = read_results(folder)
+    columns, data = read_results(folder, on_warning)
     t = data[:, 0]
     written = []
 
     def save(fig, name):
         fig.tight_layout()
-        fig.savefig(folder / name, dpi=110)
+        if claim is not None:
+            claim(name)
+        save_figure(fig, folder / name, dpi=110)
         plt.close(fig)
         written.append(folder / name)
 

@@ -4,23 +4,17 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import numpy as np
-
 from . import patterns
-from .results import CSV_NAME
+from .atomic import figure_path, save_figure
+from .results import read_results
 
 INDEX = re.compile(r"\[[^\]]*\]$")
 
 
-def read_results(path: Path) -> tuple[list[str], np.ndarray]:
-    """(column names, data) of a results CSV or of a results folder."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / CSV_NAME
-    with open(path, encoding="utf-8") as f:
-        header = f.readline().rstrip("\n").split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return header, data
+def plot_target(results: Path, out: Path | None = None) -> Path:
+    """The file `plot` writes: `out`, or results.png beside the CSV (a PNG when `out` has no suffix)."""
+    results = Path(results)
+    return figure_path(Path(out) if out else (results if results.is_dir() else results.parent) / "results.png")
 
 
 def groups(columns: list[str]) -> dict[str, list[int]]:
@@ -31,12 +25,12 @@ def groups(columns: list[str]) -> dict[str, list[int]]:
     return out
 
 
-def plot(results: Path, out: Path | None = None, select=None, max_panels: int = 16) -> Path:
+def plot(results: Path, out: Path | None = None, select=None, max_panels: int = 16, on_warning=None) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    columns, data = read_results(results)
+    columns, data = read_results(results, on_warning)
     chosen = {g: ks for g, ks in groups(columns).items()
               if not select or any(patterns.match(p, columns[k]) for p in select for k in ks)}
     if not chosen:
@@ -52,7 +46,6 @@ def plot(results: Path, out: Path | None = None, select=None, max_panels: int = 
             ax.legend(fontsize=6, loc="upper right", ncol=min(len(chosen[g]), 9))
     axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
-    target = Path(out) if out else (Path(results) if Path(results).is_dir() else Path(results).parent) / "results.png"
-    fig.savefig(target, dpi=110)
+    written = save_figure(fig, plot_target(results, out), dpi=110)
     plt.close(fig)
-    return target
+    return written

@@ -7,6 +7,7 @@ every comma. Values are written exactly and identically on every machine: repr()
 """
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
 import json
 import os
@@ -15,9 +16,16 @@ import subprocess
 import time as clock
 from pathlib import Path
 
+import numpy as np
+
+from components.errors import QuadloadError
+
+from . import atomic
+from .lock import holder
 from .observers import Observer
 
 CSV_NAME, SUMMARY_NAME = "results.csv", "summary.json"
+INCOMPLETE = "incomplete"  # how a reader sees a 'running' summary whose process is gone
 FORMAT = {"Real": float.__repr__, "Integer": str, "Boolean": lambda b: "1" if b else "0"}
 
 
@@ -25,12 +33,18 @@ def csv_column(name: str) -> str:
     return name.replace(",", ";")
 
 
-class CsvRecorder(Observer):
-    """Appends one row per sample; flushes at least every `flush_seconds` of wall time and on finish."""
+class RecordingError(QuadloadError, RuntimeError):
+    """The results could not be written (disk full, a file-size limit, ...): names file, bytes kept and the OS error."""
 
-    def __init__(self, path: Path, flush_seconds: float = 0.5):
-        self.path, self.flush_seconds = Path(path), flush_seconds
-        self.rows, self._file = 0, None
+
+class CsvRecorder(Observer):
+    """Appends whole rows only: rows gather in memory and go out in one write at least every
+    `flush_seconds` of wall time and at the end, so the file grows row by row. If a write fails, the
+    file is cut back to its last whole row and RecordingError says so."""
+
+    def __init__(self, path: Path, flush_seconds: float = 0.5, most_rows: int = 4096):
+        self.path, self.flush_seconds, self.most_rows = Path(path), flush_seconds, most_rows
+        self.rows, self.bytes, self._fd, self._pending = 0, 0, None, []
 
     def start(self, columns, types, start_time, stop_time):
         formats = [FORMAT[t] for t in types]
@@ -39,22 +53,51 @@ class CsvRecorder(Observer):
             self._cells = lambda row, f=formats[0]: map(f, row)
         else:
             self._cells = lambda row: map(_apply, formats, row)
-        self._file = open(self.path, "w", encoding="utf-8", newline="\n")
-        self._file.write(",".join(["time"] + [csv_column(c) for c in columns]) + "\n")
-        self._file.flush()
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        self._write((",".join(["time"] + [csv_column(c) for c in columns]) + "\n").encode("utf-8"), 0)
         self._flushed = clock.monotonic()
 
     def sample(self, time, row):
-        self._file.write(",".join([repr(time), *self._cells(row)]) + "\n")
-        self.rows += 1
-        if clock.monotonic() - self._flushed > self.flush_seconds:
-            self._file.flush()
-            self._flushed = clock.monotonic()
+        self._pending.append(",".join([repr(time), *self._cells(row)]) + "\n")
+        if len(self._pending) >= self.most_rows or clock.monotonic() - self._flushed > self.flush_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the rows gathered so far (RecordingError if the system refuses them)."""
+        if self._fd is None or not self._pending:
+            return
+        data, rows = "".join(self._pending).encode("utf-8"), len(self._pending)
+        self._pending = []
+        self._write(data, rows)
+        self._flushed = clock.monotonic()
+
+    def _write(self, data: bytes, rows: int) -> None:
+        view, done = memoryview(data), 0
+        try:
+            while done < len(data):
+                done += os.write(self._fd, view[done:])
+        except OSError as e:
+            whole = data.rfind(b"\n", 0, done) + 1  # what was written, up to its last whole row
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._fd, self.bytes + whole)
+            self.bytes += whole
+            self.rows += data.count(b"\n", 0, whole) if rows else 0
+            self._close()
+            kept = f"kept {self.bytes} bytes: the header and {self.rows} whole rows" if self.bytes else "nothing was kept"
+            raise RecordingError(f"cannot write {self.path}: {e} ({kept})") from None
+        self.bytes += len(data)
+        self.rows += rows
+
+    def _close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
     def finish(self, status):
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        try:
+            self.flush()
+        finally:
+            self._close()
 
 
 def _apply(f, x):
@@ -91,8 +134,53 @@ def environment() -> dict:
 
 def write_summary(folder: Path, summary: dict) -> Path:
     """Replace summary.json in one step, so a reader never sees half a file."""
+    return atomic.write_text(Path(folder) / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=True) + "\n")
+
+
+def load_summary(folder: Path, on_warning=None) -> dict | None:
+    """summary.json of a results folder (None if it has none or it cannot be read, which on_warning
+    hears). A summary still 'running' whose process is gone (no other live process holds the folder:
+    killed, or the machine lost power) reads as status 'incomplete', and on_warning says so."""
     path = Path(folder) / SUMMARY_NAME
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as e:
+        _say(on_warning, f"{path} cannot be read ({e}): the run it describes is unknown")
+        return None
+    if not isinstance(summary, dict):
+        _say(on_warning, f"{path} is not a run summary: the run it describes is unknown")
+        return None
+    if summary.get("status") == "running":
+        found = holder(folder)
+        if found is None or found.pid == os.getpid():
+            _say(on_warning, f"{folder}: the run did not finish (summary.json still says 'running' and no process "
+                 "is writing the folder: it was killed or the machine stopped): its results are incomplete")
+            summary["status"] = INCOMPLETE
+    return summary
+
+
+def _say(on_warning, text: str) -> None:
+    if on_warning is not None:
+        on_warning(text)
+
+
+def read_results(path: Path, on_warning=None) -> tuple[list[str], np.ndarray]:
+    """(column names, data) of a results CSV or of a results folder. A last row without its line end
+    (the writer was killed while writing it) is left out, and on_warning says so."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / CSV_NAME
+    text = path.read_bytes().decode("utf-8")
+    whole = text.rfind("\n") + 1
+    if whole == 0:
+        raise ValueError(f"{path}: no complete header line: the run recorded nothing")
+    if whole < len(text):
+        _say(on_warning, f"{path}: the last row is incomplete ({len(text) - whole} bytes after the last whole row, "
+             "its writer stopped while writing it): left out")
+    lines = text[:whole].splitlines()
+    header = lines[0].split(",")
+    if len(lines) == 1:
+        return header, np.empty((0, len(header)))
+    return header, np.loadtxt(lines[1:], delimiter=",", ndmin=2)

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import atomic
+from .lock import folder_lock
 from .study import Section, analyse, check_study, fmt
 from .sweep import load_sweep
 from .sweep_run import check_cases, run_sweep
@@ -79,12 +81,12 @@ def _figure(section: Section, target: Path) -> None:
             ax.text(0.5, 0.5, "no case completed", transform=ax.transAxes, ha="center", color="red")
     ax.set_title(section.title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(target, dpi=100, metadata={"Software": None})
+    atomic.save_figure(fig, target, dpi=100, metadata={"Software": None})
     plt.close(fig)
 
 
 def _table(section: Section, target: Path) -> None:
-    with open(target, "w", newline="", encoding="utf-8") as f:
+    with atomic.replacing(target) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(section.columns)
         for row in section.rows:
@@ -107,14 +109,20 @@ def _markdown(section: Section, png: str, table: str) -> str:
 
 
 def study(sweep_files, out: Path, quick: bool = False, workers: int | None = None, scheduler: str | None = None,
-          fmu_dir: Path | None = None, backend: str | None = None, on_progress=None, command: str = "") -> Path:
-    """Run every sweep (finished cases are reused), analyse each, write out/report.md; its path."""
+          fmu_dir: Path | None = None, backend: str | None = None, on_progress=None, command: str = "",
+          on_notice=None) -> Path:
+    """Run every sweep (finished cases are reused), analyse each, write out/report.md; its path.
+    The study holds out/ (and each sweep its own folder) for its whole run (orchestrator/lock.py)."""
     out = Path(out)
     sweeps = [load_sweep(f, quick, backend) for f in sweep_files]
     for sw in sweeps:  # every file checked before anything runs
         check_study(sw)
         check_cases(sw, fmu_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out, "study", on_notice):
+        return _write_study(sweeps, out, workers, scheduler, fmu_dir, on_progress, command, on_notice)
+
+
+def _write_study(sweeps, out: Path, workers, scheduler, fmu_dir, on_progress, command, on_notice) -> Path:
     head = ["# Timescale-separation study", ""]
     if command:
         head += ["Reproduce with (the FMUs built first: `python -m fmus.build --out build/fmus`; see docs/study.md):",
@@ -122,12 +130,13 @@ def study(sweep_files, out: Path, quick: bool = False, workers: int | None = Non
     summary, parts = ["## Summary", ""], []
     for sw in sweeps:
         results = run_sweep(sw, out / sw.name, workers, scheduler, fmu_dir,
-                            (lambda *a, n=sw.name: on_progress(n, *a)) if on_progress else None, check=False)
+                            (lambda *a, n=sw.name: on_progress(n, *a)) if on_progress else None, check=False,
+                            on_notice=on_notice)
         section = analyse(sw, results)
         _figure(section, out / f"{sw.name}.png")
         _table(section, out / f"{sw.name}.csv")
         summary += [f"- {section.title}: " + " ".join(section.findings)]
         parts.append(_markdown(section, f"{sw.name}.png", f"{sw.name}.csv"))
         # what is done so far survives an interruption
-        (out / REPORT).write_text("\n".join(head + summary + [""] + parts), encoding="utf-8")
+        atomic.write_text(out / REPORT, "\n".join(head + summary + [""] + parts))
     return out / REPORT

@@ -5,7 +5,8 @@ interpreter state is inherited), or a Dask distributed cluster given its schedul
 (`Client(address).get_executor()`): an existing engine for users who outgrow one machine. A case
 runs in a temporary folder on the worker and its files come back as bytes, which this process
 writes into cases/<key>/ through a rename: a case folder exists only once complete, so a sweep
-interrupted at any point resumes by re-running exactly the cases without a folder.
+interrupted at any point (a worker killed included) resumes by re-running exactly the cases without
+a folder. The sweep holds its folder's lock (orchestrator/lock.py) while it runs.
 """
 from __future__ import annotations
 
@@ -18,14 +19,23 @@ import shutil
 import tempfile
 import threading
 import time as clock
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
+from components.errors import QuadloadError
+
 from .errors import ScenarioError
+from .lock import folder_lock
+from .results import load_summary
 from .sweep import Case, Sweep
 
 CASE_FILE = "case.json"
 _one_at_a_time = threading.Lock()  # Dask may run tasks in threads; FMPy's logger and pythonfmu are process-wide
+
+
+class WorkerLost(QuadloadError, RuntimeError):
+    """A worker process ended in the middle of a case (killed, out of memory): names the sweep and the case."""
 
 
 @dataclass(frozen=True)
@@ -60,12 +70,18 @@ def _store(folder: Path, case: Case, outcome: dict) -> CaseResult:
     return CaseResult(case, folder, outcome["status"], outcome["error"], False)
 
 
-def _finished(folder: Path, case: Case) -> CaseResult | None:
+def _finished(folder: Path, case: Case, on_notice=None) -> CaseResult | None:
     try:
         record = json.loads((folder / CASE_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
     if record.get("set") != list(case.assignments) or record.get("status") not in ("ok", "failed"):
+        return None
+    summary = load_summary(folder)
+    if summary is None or summary.get("status") != record["status"]:
+        if on_notice is not None:
+            said = "has no readable summary.json" if summary is None else f"says '{summary.get('status')}'"
+            on_notice(f"case '{case.name}': {folder / 'summary.json'} {said}, not the finished run: it runs again")
         return None
     return CaseResult(case, folder, record["status"], record.get("error"), True)
 
@@ -111,18 +127,24 @@ def check_cases(sweep: Sweep, fmu_dir: Path | None = None) -> None:
 
 
 def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: str | None = None,
-              fmu_dir: Path | None = None, on_progress=None, check: bool = True) -> list[CaseResult]:
+              fmu_dir: Path | None = None, on_progress=None, check: bool = True, on_notice=None) -> list[CaseResult]:
     """Run the cases of `sweep` not yet finished in out/cases/; results in the sweep's case order.
 
     on_progress(done, total, failed, wall_seconds) is called after each case (reused ones first);
-    check=False skips checking the cases' scenarios (the caller did)."""
+    check=False skips checking the cases' scenarios (the caller did); on_notice(text) hears of a
+    stale lock taken over and of case folders whose run did not finish."""
     if check:
         check_cases(sweep, fmu_dir)
-    root = Path(out) / "cases"
+    with folder_lock(out, "sweep", on_notice):
+        return _run_cases(sweep, Path(out), workers, scheduler, fmu_dir, on_progress, on_notice)
+
+
+def _run_cases(sweep: Sweep, out: Path, workers, scheduler, fmu_dir, on_progress, on_notice) -> list[CaseResult]:
+    root = out / "cases"
     root.mkdir(parents=True, exist_ok=True)
     results: dict[str, CaseResult] = {}
     for case in sweep.cases:
-        found = _finished(root / case.key, case)
+        found = _finished(root / case.key, case, on_notice)
         if found is not None:
             results[case.name] = found
     began, total = clock.monotonic(), len(sweep.cases)
@@ -140,6 +162,12 @@ def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: st
                                  str(fmu_dir) if fmu_dir else None): c for c in todo}
             for f in cf.as_completed(futures):
                 case = futures[f]
-                results[case.name] = _store(root / case.key, case, f.result())
+                try:
+                    outcome = f.result()
+                except BrokenProcessPool:
+                    raise WorkerLost(f"{sweep.path}: a worker process ended in the middle of the sweep (killed or "
+                                     f"out of memory), case '{case.name}' unfinished; the {len(results)} finished "
+                                     f"cases are kept in {root}: run the same command again to resume") from None
+                results[case.name] = _store(root / case.key, case, outcome)
                 progress()
     return [results[c.name] for c in sweep.cases]

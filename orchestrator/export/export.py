@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..lock import folder_lock
 from ..run import opened
 from .fmu_copy import plan, write_copy
 from .osp import osp_structure
@@ -40,9 +41,10 @@ def _warnings(structure) -> list[str]:
     return out
 
 
-def export_scenario(path, out: Path, assignments=(), fmu_dir: Path | None = None) -> Export:
-    """Write the export of a scenario file into `out`; ScenarioError if the scenario cannot run."""
-    with opened(path, assignments, "fmu", fmu_dir) as (structure, host):
+def export_scenario(path, out: Path, assignments=(), fmu_dir: Path | None = None, on_notice=None) -> Export:
+    """Write the export of a scenario file into `out`, holding its lock (orchestrator/lock.py);
+    ScenarioError if the scenario cannot run, FolderLocked if another process writes the folder."""
+    with opened(path, assignments, "fmu", fmu_dir) as (structure, host), folder_lock(out, "export", on_notice):
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         copies = plan(structure)
