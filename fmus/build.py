@@ -1,4 +1,5 @@
-"""Build the registered FMUs: ``python -m fmus.build --out DIR [--only NAME ...] [--flavour native|python]``.
+"""Build the registered FMUs: ``python -m fmus.build --out DIR [--only NAME ...] [--quadrotors N ...]
+[--flavour native|python]``.
 
 native (default): the component's C model behind the FMI 2.0 C layer, with its sources
 (fmus/native_build.py); what other tools import. python: pythonfmu around the Python block
@@ -11,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .registry import FMUS, QUADROTOR_MODELS, known
+from .registry import FMUS, QUADROTOR_MODELS, QUADROTORS, known, model_name
 
 FLAVOURS = ("native", "python")
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,6 +35,9 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="+", metavar="NAME",
                     help=f"build only these (default: all of {', '.join(FMUS)}; also <model>_n3 .. _n8 of "
                          f"{', '.join(QUADROTOR_MODELS)} for 3 to 8 quadrotors)")
+    ap.add_argument("--quadrotors", nargs="+", type=int, choices=QUADROTORS, default=[], metavar="N",
+                    help=f"also the models of {', '.join(QUADROTOR_MODELS)} for N quadrotors (N from "
+                         f"{QUADROTORS.start} to {QUADROTORS.stop - 1}; those of 4 are the plain ones)")
     ap.add_argument("--flavour", choices=FLAVOURS, default="native",
                     help="native: C model, no Python needed (default); python: pythonfmu around the Python block")
     args = ap.parse_args(argv)
@@ -42,7 +46,8 @@ def main(argv=None) -> int:
         ap.error(f"--only: no FMU named {', '.join(unknown)}; registered: {', '.join(FMUS)}")
     args.out.mkdir(parents=True, exist_ok=True)
     failed = []
-    for name in args.only or FMUS:
+    sized = [model_name(base, n) for n in args.quadrotors for base in QUADROTOR_MODELS]
+    for name in dict.fromkeys([*(args.only or FMUS), *sized]):
         try:
             print(build_one(name, args.out, flavour=args.flavour))
         except Exception as e:  # build the others, then fail

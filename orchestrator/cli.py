@@ -48,6 +48,9 @@ def _run(args) -> int:
     if result.summary.get("scores"):
         from .scoring import table
         print(table(result.summary["scores"]))
+    if args.report:
+        from .report import write_report
+        print(write_report(result.folder))
     return 0
 
 
@@ -136,6 +139,18 @@ def _export(args) -> int:
     return 0
 
 
+def _animate(args) -> int:
+    from .animate import animate
+    print(animate(args.results, args.out, args.fps, args.speed))
+    return 0
+
+
+def _report(args) -> int:
+    from .report import write_report
+    print(write_report(args.results))
+    return 0
+
+
 def _info(args) -> int:
     from .info import describe
     if not Path(args.fmu).is_file():
@@ -164,6 +179,7 @@ def parser() -> argparse.ArgumentParser:
     _scenario_args(run)
     run.add_argument("--out", type=Path, help="results folder (default: results/<scenario name>)")
     run.add_argument("--quiet", action="store_true", help="no progress bar (it is shown only on a terminal anyway)")
+    run.add_argument("--report", action="store_true", help="then write RESULTS/report.html (as quadload report does)")
     run.set_defaults(func=_run)
 
     check = sub.add_parser("check", help="check a scenario without running it", description="Load a scenario "
@@ -199,6 +215,24 @@ def parser() -> argparse.ArgumentParser:
     st.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=_study)
+
+    an = sub.add_parser("animate", help="animate a results folder in 3-D (GIF, or MP4 with ffmpeg)",
+                        description="Draw the load (its box), the cables (colour: tension; dotted: slack), the "
+                        "quadrotors with their thrust vectors, the reference path and the load's trail, frame by "
+                        "frame. Needs the load's pose, the quadrotors' positions, attitudes and thrusts and the "
+                        "cables' directions, lengths and tensions recorded (the paper scenarios do).")
+    an.add_argument("results", type=Path, help="results folder (or its results.csv)")
+    an.add_argument("--out", type=Path, help="file to write, .gif (Pillow) or .mp4 (needs ffmpeg); "
+                    "default RESULTS/animation.gif")
+    an.add_argument("--fps", type=int, default=20, help="frames per second of the animation (default 20)")
+    an.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second shown (default 1)")
+    an.set_defaults(func=_animate)
+
+    rep = sub.add_parser("report", help="write RESULTS/report.html about a run", description="One self-contained "
+                         "HTML page (images inline, no link out): the scenario and its settings, the scores beside "
+                         "the paper's, the figures, the animation, the warnings and the provenance of the run.")
+    rep.add_argument("results", type=Path, help="results folder of quadload run")
+    rep.set_defaults(func=_report)
 
     info = sub.add_parser("info", help="describe an FMU", description="Print an FMU's model, feedthrough, "
                           "default experiment and variables.")

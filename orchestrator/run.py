@@ -181,7 +181,7 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
                 obs.finish(status)
             except RecordingError as e:  # the rows of a run that stopped could not all be written either
                 error = f"{error}; {e}" if error else str(e)
-        summary.update(status=status, error=error, wall_time=round(clock.monotonic() - began, 3),
+        summary.update(status=status, error=error, wall_time=round(clock.monotonic() - began, 3), models=host.provenance(),
                        metrics=_metrics(master, structure, observers[0]),
                        scores=next((o.result() for o in observers if isinstance(o, ErrorScores)), {}))
         try:

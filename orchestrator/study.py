@@ -9,7 +9,9 @@ Each sweep file's [study] table names one kind:
 - heatmap:     a tracking MSE over two axes, cells that do not track marked;
 - convergence: error against a fine reference case as one axis (a step) grows, one series per value
                of a second axis (`series`), with the observed order (log-log slope);
-- trend:       the ultimate bound (max |error| after `after`) against one axis, with the slope.
+- trend:       the ultimate bound (max |error| after `after`) against one axis, with the slope;
+- scaling:     per value of one axis, the tracking MSE, the ultimate bound and the peak (largest value
+               over the run and over its columns) of each signal of `peaks`, each with its slope.
 Signals are patterns over recorded columns ('plant.load.x[*]'); a group's value at a sample is the
 Euclidean norm over its columns. See docs/study.md.
 """
@@ -26,7 +28,7 @@ from .plot import read_results
 from .sweep import Sweep
 from .sweep_run import CaseResult
 
-KINDS = ("deviation", "threshold", "heatmap", "convergence", "trend")
+KINDS = ("deviation", "threshold", "heatmap", "convergence", "trend", "scaling")
 
 
 @dataclass
@@ -84,7 +86,7 @@ class _Spec:
 
 KEYS = {"deviation": ("axis", "signals", "reference"), "threshold": ("axis", "error", "after", "tolerance"),
         "heatmap": ("axes", "error", "after", "tolerance"), "convergence": ("axis", "series", "signals", "reference"),
-        "trend": ("axis", "error", "after")}
+        "trend": ("axis", "error", "after"), "scaling": ("axis", "error", "after", "peaks")}
 
 
 def _options(spec: _Spec, kind: str) -> dict:
@@ -98,10 +100,11 @@ def _options(spec: _Spec, kind: str) -> dict:
         if len(axes) != 2:
             raise spec.error("axes", f"must name two [grid] axes, got {axes!r}")
         o["axes"] = [spec.axis("axes", a) for a in axes]
-    if "signals" in need:
-        o["signals"] = spec.signals()
-        if kind == "convergence" and len(o["signals"]) != 1:
-            raise spec.error("signals", "must name one signal group (the error whose order is fitted)")
+    for key in ("signals", "peaks"):
+        if key in need:
+            o[key] = spec.signals(key)
+    if kind == "convergence" and len(o["signals"]) != 1:
+        raise spec.error("signals", "must name one signal group (the error whose order is fitted)")
     if "reference" in need:
         o["reference"] = spec.sweep.case(spec.get("reference", (str,), what="the name of the reference case")).name
     if "error" in need:
@@ -324,8 +327,30 @@ def trend(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
                    f"RMS after {fmt(after)} s"], rows, findings, {"axis": axis, "x": x, "y": y, "slope": s})
 
 
+def scaling(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
+    axis, error, after, peaks = o["axis"], o["error"], o["after"], o["peaks"]
+    measures = ["MSE", f"max after {fmt(after)} s", *(f"peak {name}" for name in peaks)]
+    rows, x, y = [], [], {m: [] for m in measures}
+    for r in sorted((r for r in results if r.case.label(axis) is not None), key=lambda r: r.case.label(axis)):
+        values = [math.nan] * len(measures)
+        if _completed(r):
+            d = _Data(r, spec.file)
+            values = [*_tracking(d, error, after)[:2], *(float(np.max(d.group(p))) for p in peaks.values())]
+            x.append(r.case.label(axis))
+            for m, v in zip(measures, values):
+                y[m].append(v)
+        rows.append([r.case.label(axis), _why(r), *values])
+    findings = [f"{m}: {fmt(v[0])} at {axis} = {fmt(x[0])} to {fmt(v[-1])} at {fmt(x[-1])}; log-log slope "
+                f"{slope(x, v):.2f}." for m, v in y.items() if v]
+    lost = [row[0] for row in rows if row[1] != "ok"]
+    if lost or not x:
+        findings.append(f"did not complete at {axis} = " + (", ".join(fmt(a) for a in lost) or "any value") + ".")
+    return Section(spec.sweep, "scaling", "", "", [axis, "run", *measures], rows, findings,
+                   {"axis": axis, "x": x, "mse": y["MSE"], "peaks": {name: y[f"peak {name}"] for name in peaks}})
+
+
 ANALYSES = {"deviation": deviation, "threshold": threshold, "heatmap": heatmap, "convergence": convergence,
-            "trend": trend}
+            "trend": trend, "scaling": scaling}
 
 
 def _kind(spec: _Spec) -> str:

@@ -73,6 +73,16 @@ def _figure(section: Section, target: Path) -> None:
             ax.loglog(p["x"], p["y"], "o-", label=f"ultimate bound (slope {p['slope']:.2f})")
         ax.set_xlabel(p["axis"])
         ax.set_ylabel("max |error| after transient [m]")
+    elif kind == "scaling":
+        if p["x"]:
+            ax.semilogy(p["x"], p["mse"], "o-", label="tracking MSE")
+            peaks = ax.twinx()   # the peaks in their own unit, on the right
+            for (name, y), style in zip(p["peaks"].items(), ("s--", "^:", "v-.", "d--")):
+                peaks.plot(p["x"], y, style, color="tab:red", label=f"peak {name}")
+            peaks.set_ylabel("peak")
+            peaks.legend(fontsize=8, loc="center right")
+        ax.set_xlabel(p["axis"])
+        ax.set_ylabel("tracking MSE [m^2]")
     if kind != "heatmap":
         ax.grid(alpha=0.3, which="both")
         if ax.get_legend_handles_labels()[0]:

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs everything, builds every FMU into build/fmus, and runs the main job: the paper's
-# nominal scenario end to end through the FMUs, printing its MSE per axis beside the paper's.
+# nominal scenario end to end through the FMUs, printing its MSE per axis beside the paper's, then
+# writes results/paper_nominal/report.html (figures, animation, provenance) and prints its path.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/python -m fmus.build --out build/fmus
-.venv/bin/quadload run scenarios/paper_nominal.toml --out results/paper_nominal
+.venv/bin/quadload run scenarios/paper_nominal.toml --out results/paper_nominal --report

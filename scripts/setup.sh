@@ -3,10 +3,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The native-FMU tests run C hosts: cc, binutils (readelf, nm), valgrind, and cmake for FMPy's
-# `compile`. As root (CI), install whichever is missing from the Debian packages.
+# `compile`; the report's test opens it in headless Chromium, and `quadload animate --out X.mp4`
+# needs ffmpeg (tested). As root (CI), install whichever is missing from the Debian packages.
 if [ "$(id -u)" = 0 ]; then
   missing=""
-  for tool in cc:build-essential readelf:binutils valgrind:valgrind cmake:cmake make:make; do
+  for tool in cc:build-essential readelf:binutils valgrind:valgrind cmake:cmake make:make chromium:chromium \
+              ffmpeg:ffmpeg; do
     command -v "${tool%%:*}" >/dev/null 2>&1 || missing="$missing ${tool#*:}"
   done
   if [ -n "$missing" ]; then

@@ -10,7 +10,8 @@ from orchestrator.study import slope
 from orchestrator.study_report import study
 from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401 (fixtures)
 
-SWEEPS = ["sweep_cable_eps", "sweep_attitude_eps", "sweep_rates", "sweep_coupling", "sweep_disturbance"]
+SWEEPS = ["sweep_cable_eps", "sweep_attitude_eps", "sweep_rates", "sweep_coupling", "sweep_disturbance",
+          "sweep_quadrotors"]
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +39,18 @@ def test_the_report_states_the_attitude_boundary(quick_study):
     m = re.search(r"boundary: the largest att\*\.eps that still tracks is ([\d.e-]+); ([\d.e-]+) does not", text)
     assert m, "no boundary (delta of Corollary 1) in the report"
     assert float(m[1]) < float(m[2])
+
+
+def test_the_report_states_each_cables_peak_tension_falling_as_1_over_n_and_tracking_independent_of_n(quick_study):
+    """The allocation spreads the load's force evenly over the n cables (n points on one ellipse), so
+    the peak tension goes as 1/N (the load's weight and the disturbance it rejects do not depend on N);
+    the load loop, which sets the tracking, is the same for every N."""
+    out, text = quick_study
+    rows = [line.split(",") for line in (out / "sweep_quadrotors.csv").read_text().splitlines()[1:]]
+    assert [(r[0], r[1]) for r in rows] == [("3", "ok"), ("8", "ok")]
+    s = number(r"peak cable tension: [\d.]+ at quadrotors = 3 to [\d.]+ at 8; log-log slope ([-\d.]+)\.", text)
+    assert abs(s + 1.0) < 0.1, s
+    assert abs(number(r"- MSE: [\d.e-]+ at quadrotors = 3 to [\d.e-]+ at 8; log-log slope ([-\d.]+)\.", text)) < 0.1
 
 
 def test_every_section_has_its_figure_table_and_measured_lines(quick_study):

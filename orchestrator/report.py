@@ -1,0 +1,197 @@
+"""`quadload report RESULTS`: RESULTS/report.html, one self-contained page about one run.
+
+The page holds the scenario and its settings, the scores (beside the paper's when the scenario
+names them), the paper's figures, the animation, the warnings, and what produced the run (git
+commit, each model's FMU and GUID, versions). Images are inline (data: URIs), the style is in the
+page, there is no script and no link out: it opens the same from a mail attachment as from disk.
+No wall time or date goes in, so the same run gives the same page.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+from pathlib import Path
+
+from .results import CSV_NAME, SUMMARY_NAME
+from .results import _version as package_version
+
+REPORT_NAME, ANIMATION_NAME = "report.html", "animation.gif"
+FIGURES = (("tracking.png", "Load position against the reference (the paper's Fig. 3)"),
+           ("trajectory3d.png", "The path in 3-D, from above and from the side (Figs. 4 and 6)"),
+           ("errors.png", "Tracking errors (Fig. 5)"),
+           ("cables.png", "Cable tensions and lengths"),
+           ("thrusts.png", "Quadrotor thrusts"))
+STYLE = """
+body { font-family: sans-serif; margin: 2em auto; max-width: 980px; color: #222; line-height: 1.4; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; margin-top: 2em; }
+table { border-collapse: collapse; margin: 0.5em 0; } td, th { border: 1px solid #ccc; padding: 2px 8px; }
+th { background: #f2f2f2; text-align: left; } td.num { text-align: right; font-family: monospace; }
+code, pre { font-family: monospace; font-size: 0.9em; } pre { background: #f6f6f6; padding: 0.5em; overflow-x: auto; }
+figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
+figcaption { font-size: 0.9em; color: #555; } .failed { color: #b00; font-weight: bold; } .ok { color: #070; }
+"""
+
+
+def _e(x) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _data_uri(path: Path, mime: str) -> str:
+    return f"data:{mime};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
+
+
+def _table(head: list[str], rows: list[list], numeric: set[int] = frozenset()) -> str:
+    out = ["<table>", "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"]
+    for row in rows:
+        cells = (f'<td class="num">{_e(c)}</td>' if k in numeric else f"<td>{_e(c)}</td>" for k, c in enumerate(row))
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    return "\n".join(out + ["</table>"])
+
+
+def _number(x) -> str:
+    return f"{x:.4g}" if isinstance(x, float) else str(x)
+
+
+def _command(s: dict) -> str:
+    import shlex
+    words = ["quadload", "run", s.get("scenario", "SCENARIO"), "--backend", s.get("backend", "fmu")]
+    for a in s.get("set") or []:
+        words += ["--set", a]
+    return " ".join(shlex.quote(str(w)) for w in words)
+
+
+def _settings(s: dict) -> str:
+    times = s.get("times", {})
+    rows = [["scenario", s.get("scenario", "")], ["description", s.get("description", "")],
+            ["backend", s.get("backend", "")], ["coupling", s.get("coupling", "")],
+            ["extrapolation", s.get("extrapolation", "")]]
+    rows += [[f"{k.replace('_', ' ')} [s]", v] for k, v in times.items()]
+    rows.append(["--set", " ".join(s.get("set") or []) or "(none)"])
+    rows.append(["run again with", _command(s)])
+    out = [_table(["setting", "value"], rows)]
+    steps = s.get("metrics", {}).get("instances", {})
+    inst_rows = []
+    for name, values in s.get("start_values", {}).items():
+        info = steps.get(name, {})
+        shown = ", ".join(f"{k} = {_number(v)}" for k, v in values.items()) or "(model defaults)"
+        inst_rows.append([name, info.get("model", ""), info.get("step", ""), shown])
+    if inst_rows:
+        out.append("<p>Instances, their communication step and the start values the scenario sets:</p>")
+        out.append(_table(["instance", "model", "step [s]", "start values set"], inst_rows))
+    if s.get("connections"):
+        out.append(f"<details><summary>{len(s['connections'])} connections, order "
+                   f"{_e(' -> '.join(s.get('order', [])))}</summary><pre>{_e(chr(10).join(s['connections']))}</pre></details>")
+    return "\n".join(out)
+
+
+def _scores(s: dict) -> str:
+    scores = s.get("scores") or {}
+    if not scores.get("signals"):
+        return "<p>The scenario scores no signal.</p>"
+    rows, has_ref = [], any("reference_mse" in r for r in scores["signals"])
+    for r in scores["signals"]:
+        row = [r["label"], r["signal"], _number(r["mse"])]
+        if has_ref:
+            row += [_number(r.get("reference_mse", "")), f"{r['ratio']:.2f}" if "ratio" in r else ""]
+        row += [_number(r["max_abs"]), _number(r["final"])]
+        rows.append(row)
+    head = ["axis", "signal", "MSE"] + (["reference MSE", "ratio"] if has_ref else []) + ["max |e|", "final"]
+    note = f"<p>Reference: {_e(scores['reference'])}; {scores['samples']} samples.</p>" if scores.get("reference") else ""
+    return _table(head, rows, numeric=set(range(2, len(head)))) + note
+
+
+def _figures(folder: Path, written: list[Path]) -> str:
+    out = []
+    for name, caption in FIGURES:
+        path = folder / name
+        if path in written:
+            out.append(f'<figure id="{_e(path.stem)}"><img src="{_data_uri(path, "image/png")}" alt="{_e(caption)}">'
+                       f"<figcaption>{_e(caption)}</figcaption></figure>")
+    return "\n".join(out) or "<p>No figure: the signals they plot were not recorded.</p>"
+
+
+def _animation(path: Path | None, problem: str | None) -> str:
+    if path is None:
+        return f"<p>No animation: {_e(problem)}</p>"
+    return (f'<figure id="animation"><img src="{_data_uri(path, "image/gif")}" alt="animation of the run">'
+            "<figcaption>The load (box), the cables coloured by tension (dotted: slack), the quadrotors with "
+            "their thrust vectors (red), the reference (dashed) and the load's trail.</figcaption></figure>")
+
+
+def _warnings(s: dict) -> str:
+    warnings = s.get("warnings") or []
+    if not warnings:
+        return "<p>No warning.</p>"
+    # the same warning at other times or of other sizes: one row, with its count
+    kinds: dict[str, list[str]] = {}
+    for w in warnings:
+        kinds.setdefault(re.sub(r"-?\d+(\.\d+)?(e-?\d+)?", "#", w), []).append(w)
+    rows = [[len(ws), ws[0]] for ws in kinds.values()]
+    return (_table(["count", "first of its kind"], rows, numeric={0})
+            + f"<details><summary>all {len(warnings)} warnings</summary><pre>{_e(chr(10).join(warnings))}</pre></details>")
+
+
+def _provenance(s: dict) -> str:
+    v = dict(s.get("versions", {}))
+    git = v.pop("git", {}) or {}
+    commit = git.get("commit") or "unknown (not a git checkout)"
+    rows = [["git commit", commit + (" (with uncommitted changes)" if git.get("dirty") else "")]]
+    rows += [[k, x] for k, x in v.items() if x is not None]
+    rows.append(["figures and animation drawn with", f"matplotlib {package_version('matplotlib')}, Pillow {package_version('pillow')}"])
+    out = [_table(["what", "version"], rows)]
+    models = s.get("models") or {}
+    if models:
+        mrows = [[name, m.get("guid", ""), Path(m["fmu"]).name if m.get("fmu") else "",
+                  m.get("generation_tool", "") + ("; Python block" if m.get("python_block") else "")]
+                 for name, m in models.items()]
+        out.append(_table(["model", "GUID", "FMU", "generated by"], mrows))
+    return "\n".join(out)
+
+
+def _status(s: dict) -> str:
+    if s.get("status") == "ok":
+        m = s.get("metrics", {})
+        return f'<p class="ok">Completed: {m.get("samples")} samples to t = {m.get("final_time")} s.</p>'
+    return f'<p class="failed">Run {_e(s.get("status"))}: {_e(s.get("error"))}</p>'
+
+
+def _fresh_animation(folder: Path) -> tuple[Path | None, str | None]:
+    """The folder's animation, drawn now unless one newer than its results is there."""
+    from .animate import animate
+    from .scene import MissingSignals
+    path, csv = folder / ANIMATION_NAME, folder / CSV_NAME
+    if path.is_file() and path.stat().st_mtime_ns >= csv.stat().st_mtime_ns:
+        return path, None
+    try:
+        return animate(folder, path), None
+    except MissingSignals as e:
+        return None, str(e)
+
+
+def write_report(results: Path) -> Path:
+    """RESULTS/report.html from the folder's summary.json and results.csv (figures and animation made as needed)."""
+    from .figures import paper_figures
+    folder = Path(results)
+    summary_path = folder / SUMMARY_NAME
+    if not summary_path.is_file():
+        raise FileNotFoundError(f"no run summary: {summary_path} (is {folder} a results folder of quadload run?)")
+    s = json.loads(summary_path.read_text(encoding="utf-8"))
+    if (folder / CSV_NAME).is_file():
+        written = paper_figures(folder)
+        animation, problem = _fresh_animation(folder)
+    else:
+        written, animation, problem = [], None, f"{folder / CSV_NAME} does not exist"
+    title = f"quadload run: {Path(s.get('scenario', folder.name)).stem}"
+    sections = [("Scenario and settings", _settings(s)), ("Scores", _scores(s)),
+                ("Figures", _figures(folder, written)), ("Animation", _animation(animation, problem)),
+                ("Warnings", _warnings(s)), ("Provenance", _provenance(s))]
+    body = "\n".join(f'<h2 id="{_e(h.lower().split()[0])}">{_e(h)}</h2>\n{text}' for h, text in sections)
+    page = (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>{_e(title)}</title>\n'
+            f"<style>{STYLE}</style>\n</head>\n<body>\n<h1>{_e(title)}</h1>\n{_status(s)}\n{body}\n</body>\n</html>\n")
+    target = folder / REPORT_NAME
+    tmp = target.with_name(f".{REPORT_NAME}.tmp")
+    tmp.write_text(page, encoding="utf-8")
+    tmp.replace(target)
+    return target
