@@ -166,8 +166,9 @@ def _run_cases(sweep: Sweep, out: Path, workers, scheduler, fmu_dir, on_progress
                     outcome = f.result()
                 except BrokenProcessPool:
                     raise WorkerLost(f"{sweep.path}: a worker process ended in the middle of the sweep (killed or "
-                                     f"out of memory), case '{case.name}' unfinished; the {len(results)} finished "
-                                     f"cases are kept in {root}: run the same command again to resume") from None
+                                     f"out of memory), {len(sweep.cases) - len(results)} cases unfinished; the "
+                                     f"{len(results)} finished cases are kept in {root}: run the same command again "
+                                     "to resume") from None
                 results[case.name] = _store(root / case.key, case, outcome)
                 progress()
     return [results[c.name] for c in sweep.cases]

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import cli_children
+from conftest import ROOT
 from orchestrator.lock import LOCK_NAME, FolderLocked, folder_lock, holder
 from orchestrator.results import INCOMPLETE, load_summary, read_results, write_summary
 from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401 (fixtures)
@@ -383,3 +384,95 @@ def test_a_running_summary_is_running_while_its_process_holds_the_folder(tmp_pat
         other.join(30)
     said = []
     assert load_summary(folder, said.append)["status"] == INCOMPLETE and "did not finish" in said[0]
+
+
+# -- a study whose worker is killed ------------------------------------------------------------
+STUDY_SWEEP = f"""
+base = "{SCENARIOS / 'toy_loop.toml'}"
+backend = "direct"
+[set]
+stop_time = 40.0
+"record.interval" = 0.1
+[grid]
+"gain.k" = [1.0, 1.5, 2.0, 2.5]
+[study]
+kind = "trend"
+axis = "gain.k"
+error = "integrator.x"
+after = 1.0
+"""
+
+
+def _study(cwd, sweep):
+    """`quadload study SWEEP --out study --workers 1` in a fresh process (its workers are spawned)."""
+    import subprocess
+    import sys
+    cwd.mkdir(exist_ok=True)
+    return subprocess.Popen([sys.executable, "-m", "orchestrator", "study", str(sweep), "--out", "study", "--workers",
+                             "1"], cwd=cwd, env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _study_bytes(folder) -> dict:
+    files = [folder / n for n in ("report.md", "sw.csv", "sw.png")]
+    files += sorted(p for p in (folder / "sw" / "cases").glob("*/*") if p.name in ("results.csv", "case.json"))
+    return {str(p.relative_to(folder)): p.read_bytes() for p in files}
+
+
+def _cmdline(process) -> str:
+    import psutil
+    try:
+        return " ".join(process.cmdline())
+    except psutil.Error:  # ended meanwhile (a zombie until its parent reaps it)
+        return ""
+
+
+def test_a_study_whose_worker_is_killed_mid_case_resumes_to_the_bytes_of_a_clean_study(tmp_path):
+    import psutil
+
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(STUDY_SWEEP)
+    clean_study = _study(tmp_path / "clean", sweep)
+    assert clean_study.wait(300) == 0, clean_study.stderr.read()
+
+    killed = _study(tmp_path / "killed", sweep)
+    cases = tmp_path / "killed" / "study" / "sw" / "cases"
+    while not list(cases.glob("*/case.json")) and killed.poll() is None:
+        threading.Event().wait(0.01)
+    workers = [p for p in psutil.Process(killed.pid).children(recursive=True) if "spawn_main" in _cmdline(p)]
+    assert len(workers) == 1, workers
+    workers[0].send_signal(signal.SIGTERM)  # it is running the next case by now
+    assert killed.wait(120) == 1
+    err = killed.stderr.read()
+    finished = {p.parent.name: p.stat().st_mtime_ns for p in cases.glob("*/case.json")}
+    assert 1 <= len(finished) < 4, "the worker was not killed in the middle of the sweep"
+    assert "Traceback" not in err and err.splitlines()[-1] == (
+        f"quadload: error: {sweep}: a worker process ended in the middle of the sweep (killed or out of memory), "
+        f"{4 - len(finished)} cases unfinished; the {len(finished)} finished cases are kept in "
+        f"{os.path.join('study', 'sw', 'cases')}: run the same command again to resume")
+
+    resumed = _study(tmp_path / "killed", sweep)
+    assert resumed.wait(300) == 0, resumed.stderr.read()
+    assert {p.parent.name: p.stat().st_mtime_ns for p in cases.glob("*/case.json") if p.parent.name in finished} \
+        == finished  # reused, not run again
+    assert _study_bytes(tmp_path / "killed" / "study") == _study_bytes(tmp_path / "clean" / "study")
+
+
+def test_a_sweep_runs_again_a_case_whose_summary_says_it_did_not_finish(tmp_path):
+    from orchestrator.sweep import load_sweep
+    from orchestrator.sweep_run import run_sweep
+
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(STUDY_SWEEP.replace("stop_time = 40.0", "stop_time = 1.0"))
+    sw = load_sweep(sweep)
+    first = run_sweep(sw, tmp_path / "out", workers=1)
+    stuck = first[2].folder / "summary.json"
+    summary = json.loads(stuck.read_text())
+    stuck.write_text(json.dumps({**summary, "status": "running"}))  # as a worker killed before it wrote the end
+    said = []
+    again = run_sweep(sw, tmp_path / "out", workers=1, on_notice=said.append)
+    assert [r.reused for r in again] == [True, True, False, True]
+    assert said == [f"case 'gain.k=2.0': {stuck} says '{INCOMPLETE}', not the finished run: it runs again"]
+    assert json.loads(stuck.read_text())["status"] == "ok"
+    assert [r.folder.joinpath("results.csv").read_bytes() for r in again] == \
+        [r.folder.joinpath("results.csv").read_bytes() for r in first]
