@@ -1,11 +1,13 @@
 """Per-scenario copies of the FMUs: the scenario's parameter and input start values written in.
 
-Each copy differs from the built FMU only in modelDescription.xml (the start values, and a GUID
-derived from them: a GUID fingerprints the description, and libcosim caches unpacked FMUs by
-GUID) and in resources/start_values.json, which the FMU applies on instantiation (fmus/adapter.py)
-so that the values hold in hosts that set no start values at all (FMPy's SSP runner).
-Instances of one model with the same values share one copy, named after the model; if their
-values differ, each group gets its own copy, named after its first instance.
+Each copy differs from the built FMU only in modelDescription.xml (the start values; the
+DefaultExperiment: the scenario's start and stop time and the instances' communication step, so
+that `fmpy simulate Reference.fmu` runs the copy as the scenario does; and a GUID derived from
+them: a GUID fingerprints the description, and libcosim caches unpacked FMUs by GUID) and in
+resources/start_values.json, which the FMU applies on instantiation (fmus/adapter.py) so that the
+values hold in hosts that set no start values at all (FMPy's SSP runner).
+Instances of one model with the same values and step share one copy, named after the model; if
+those differ, each group gets its own copy, named after its first instance.
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ from xml.etree import ElementTree
 from fmus.archive import read_zip, write_zip
 from fmus.description import COPY_GUID, START_VALUES, xml_value
 
+from ..timebase import to_seconds
 from .xmltext import xml_bytes
 
 
@@ -27,25 +30,33 @@ class Copy:
     model: str
     values: dict  # variable -> typed start value
     instances: tuple[str, ...]
+    experiment: tuple[float, float, float] = (0.0, 1.0, 1e-3)  # start, stop, step (s): its DefaultExperiment
 
 
 def plan(structure) -> dict[str, Copy]:
     """instance name -> the copy it runs on."""
-    groups: dict[str, dict[str, list]] = {}  # model -> canonical values -> instances
+    sc = structure.scenario
+    groups: dict[str, dict[tuple, list]] = {}  # model -> (canonical values, step) -> instances
     for inst in structure.instances:
-        key = json.dumps(inst.values, sort_keys=True)
+        key = (json.dumps(inst.values, sort_keys=True), inst.step)
         groups.setdefault(inst.model.name, {}).setdefault(key, []).append(inst.name)
     out = {}
     for model, by_values in groups.items():
-        for key, names in by_values.items():
+        for (values, step), names in by_values.items():
             file = f"{model}.fmu" if len(by_values) == 1 else f"{model}_{names[0]}.fmu"
-            copy = Copy(file, model, json.loads(key), tuple(names))
+            experiment = (to_seconds(sc.start), to_seconds(sc.stop), to_seconds(step))
+            copy = Copy(file, model, json.loads(values), tuple(names), experiment)
             out.update(dict.fromkeys(names, copy))
     return out
 
 
-def _description(text: bytes, values: dict, types: dict) -> bytes:
+def _description(text: bytes, values: dict, types: dict, experiment: tuple) -> bytes:
     root = ElementTree.fromstring(text)
+    default = root.find("DefaultExperiment")      # fmus/description.py writes one into every FMU
+    if default is None:
+        raise ValueError(f"{root.get('modelName')}: modelDescription.xml has no DefaultExperiment")
+    for attribute, seconds in zip(("startTime", "stopTime", "stepSize"), experiment):
+        default.set(attribute, repr(float(seconds)))
     found = set()
     for sv in root.iter("ScalarVariable"):
         name = sv.get("name")
@@ -55,9 +66,9 @@ def _description(text: bytes, values: dict, types: dict) -> bytes:
     missing = set(values) - found
     if missing:
         raise ValueError(f"{root.get('modelName')}: no variables {sorted(missing)} in modelDescription.xml")
-    if values:
-        guid = uuid.uuid5(uuid.NAMESPACE_URL, f"{root.get('guid')}:{json.dumps(values, sort_keys=True)}")
-        root.set("guid", f"{{{guid}}}")
+    said = json.dumps(values, sort_keys=True) + repr(tuple(map(float, experiment)))
+    guid = uuid.uuid5(uuid.NAMESPACE_URL, f"{root.get('guid')}:{said}")
+    root.set("guid", f"{{{guid}}}")
     return xml_bytes(root, space="\t")
 
 
@@ -65,10 +76,11 @@ def write_copy(source: Path, dest: Path, copy: Copy, model) -> Path:
     """Write `copy` of the FMU file `source` (ModelInfo `model`) to `dest`, reproducibly."""
     types = {v.name: v.type for v in model.variables}
     entries = read_zip(source)
-    entries["modelDescription.xml"] = _description(entries["modelDescription.xml"], copy.values, types)
+    entries["modelDescription.xml"] = _description(entries["modelDescription.xml"], copy.values, types,
+                                                   copy.experiment)
     if copy.values:
         entries[f"resources/{START_VALUES}"] = (json.dumps(copy.values, indent=1, sort_keys=True) + "\n").encode()
-        # a native binary accepts the GUID of its own build or the one its resources name
-        guid = ElementTree.fromstring(entries["modelDescription.xml"]).get("guid")
-        entries[f"resources/{COPY_GUID}"] = (guid + "\n").encode()
+    # a native binary accepts the GUID of its own build or the one its resources name
+    guid = ElementTree.fromstring(entries["modelDescription.xml"]).get("guid")
+    entries[f"resources/{COPY_GUID}"] = (guid + "\n").encode()
     return write_zip(dest, entries)

@@ -1,0 +1,29 @@
+"""An exported FMU copy carries the scenario's experiment: its DefaultExperiment is the scenario's start and
+stop time and its instances' communication step, so a tool that runs the copy alone runs it as the scenario."""
+from __future__ import annotations
+
+from fmpy import read_model_description, simulate_fmu
+
+from orchestrator.export import export_scenario
+from orchestrator.timebase import to_seconds
+from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401 (fixture)
+
+
+def test_each_copy_of_multirate_default_runs_the_scenarios_times(registered_fmus, tmp_path):  # noqa: F811
+    export = export_scenario(SCENARIOS / "multirate_default.toml", tmp_path / "export", [], registered_fmus)
+    sc = export.structure.scenario
+    assert (to_seconds(sc.start), to_seconds(sc.stop)) == (0.0, 40.0)
+    steps = {}
+    for inst in export.structure.instances:
+        default = read_model_description(str(export.fmus[inst.name])).defaultExperiment
+        assert (default.startTime, default.stopTime) == ("0.0", "40.0"), inst.name
+        assert float(default.stepSize) == to_seconds(inst.step), inst.name
+        steps[inst.name] = float(default.stepSize)
+    assert steps["ctrl"] == 0.005 and steps["plant"] == steps["ref"] == steps["att1"] == 0.001
+    # the built FMUs say otherwise: each model's own default (the Plant stops at 5 s, the controller steps 1 ms)
+    built = {m: read_model_description(str(registered_fmus / f"{m}.fmu")).defaultExperiment
+             for m in ("Plant", "LoadController")}
+    assert built["Plant"].stopTime == "5.0" and built["LoadController"].stepSize == "0.001"
+    # FMPy run on a copy alone follows it: the Plant's 40 s
+    result = simulate_fmu(str(export.fmus["plant"]), output=["load.x[3]"])
+    assert result["time"][-1] == 40.0
