@@ -23,6 +23,7 @@ from PIL import Image  # noqa: E402
 from .scene import Scene, read_scene  # noqa: E402
 from .video import writer_for  # noqa: E402
 
+ANIMATION_NAME = "animation.gif"
 LOAD_COLOUR, QUAD_COLOUR, THRUST_COLOUR, TRAIL_COLOUR = "#d9a441", "#1f3b73", "#d62728", "#ff7f0e"
 SLACK_COLOUR = "#9a9a9a"
 ARM = 0.25            # m, half a quadrotor's cross as drawn
@@ -203,13 +204,17 @@ def check_options(fps, speed) -> None:
         raise ValueError(f"--speed: must be a finite number > 0 (simulated seconds per second shown), got {speed!r}")
 
 
-def animate(results: Path, out: Path | None = None, fps: int = 20, speed: float = 1.0, dpi: int = 80) -> Path:
-    """Write the animation of a results folder (default RESULTS/animation.gif); its path."""
+def animate(results: Path, out: Path | None = None, fps: int = 20, speed: float = 1.0, claim=None,
+            on_warning=None, dpi: int = 80) -> Path:
+    """Write the animation of a results folder (default RESULTS/animation.gif); its path. claim(name),
+    if given, hears of the file before it is written when that is in the results folder."""
     check_options(fps, speed)
     folder = Path(results) if Path(results).is_dir() else Path(results).parent
-    target = Path(out) if out is not None else folder / "animation.gif"
+    target = Path(out) if out is not None else folder / ANIMATION_NAME
     write = writer_for(target, fps)   # a bad --out fails before anything is drawn
-    scene = read_scene(results)
+    scene = read_scene(results, on_warning)
+    if claim is not None and target.parent.resolve() == folder.resolve():
+        claim(target.name)
     anim = Animator(scene, fps, speed, dpi)
     try:
         write(anim.image(k) for k in range(anim.frames))

@@ -50,7 +50,7 @@ def _run(args) -> int:
         print(table(result.summary["scores"]))
     if args.report:
         from .report import write_report
-        print(write_report(result.folder))
+        print(write_report(result.folder, _note, _warn))
     return 0
 
 
@@ -141,13 +141,19 @@ def _export(args) -> int:
 
 def _animate(args) -> int:
     from .animate import animate
-    print(animate(args.results, args.out, args.fps, args.speed))
+    from .lock import folder_lock
+    from .run_folder import claim
+
+    results = Path(args.results)
+    folder = results if results.is_dir() else results.parent
+    with folder_lock(folder, "animate", _note, create=False):
+        print(animate(results, args.out, args.fps, args.speed, lambda name: claim(folder, name), _warn))
     return 0
 
 
 def _report(args) -> int:
     from .report import write_report
-    print(write_report(args.results))
+    print(write_report(args.results, _note, _warn))
     return 0
 
 

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import base64
 import html
-import json
-import re
 from pathlib import Path
 
-from .results import CSV_NAME, SUMMARY_NAME
+from . import atomic
+from .results import CSV_NAME, SUMMARY_NAME, load_summary
 from .results import _version as package_version
 
-REPORT_NAME, ANIMATION_NAME = "report.html", "animation.gif"
+REPORT_NAME = "report.html"
 FIGURES = (("tracking.png", "Load position against the reference (the paper's Fig. 3)"),
            ("trajectory3d.png", "The path in 3-D, from above and from the side (Figs. 4 and 6)"),
            ("errors.png", "Tracking errors (Fig. 5)"),
@@ -121,16 +120,20 @@ def _animation(path: Path | None, problem: str | None) -> str:
 
 
 def _warnings(s: dict) -> str:
-    warnings = s.get("warnings") or []
-    if not warnings:
+    """The warnings as the run summarised them (an episode kind, such as a cable in compression, in one
+    line), then every episode."""
+    warnings, episodes = s.get("warnings") or [], s.get("episodes") or []
+    if not warnings and not episodes:
         return "<p>No warning.</p>"
-    # the same warning at other times or of other sizes: one row, with its count
-    kinds: dict[str, list[str]] = {}
-    for w in warnings:
-        kinds.setdefault(re.sub(r"-?\d+(\.\d+)?(e-?\d+)?", "#", w), []).append(w)
-    rows = [[len(ws), ws[0]] for ws in kinds.values()]
-    return (_table(["count", "first of its kind"], rows, numeric={0})
-            + f"<details><summary>all {len(warnings)} warnings</summary><pre>{_e(chr(10).join(warnings))}</pre></details>")
+    out = ["<ul>" + "".join(f"<li>{_e(w)}</li>" for w in warnings) + "</ul>"]
+    if episodes:
+        rows = [[e.get("instance", ""), e.get("subject", ""), e.get("condition", ""), _number(e.get("start")),
+                 "(end of run)" if e.get("end") is None else _number(e.get("end")),
+                 f"{_number(e.get('worst'))} {e.get('unit', '')}".strip()] for e in episodes]
+        out.append(f"<details><summary>every episode ({len(episodes)})</summary>"
+                   + _table(["instance", "what", "condition", "from [s]", "to [s]", "worst"], rows, {3, 4, 5})
+                   + "</details>")
+    return "\n".join(out)
 
 
 def _provenance(s: dict) -> str:
@@ -154,44 +157,54 @@ def _status(s: dict) -> str:
     if s.get("status") == "ok":
         m = s.get("metrics", {})
         return f'<p class="ok">Completed: {m.get("samples")} samples to t = {m.get("final_time")} s.</p>'
-    return f'<p class="failed">Run {_e(s.get("status"))}: {_e(s.get("error"))}</p>'
+    why = s.get("error_headline") or s.get("error")
+    return f'<p class="failed">Run {_e(s.get("status"))}' + (f": {_e(why)}" if why else "") + "</p>"
 
 
-def _fresh_animation(folder: Path) -> tuple[Path | None, str | None]:
-    """The folder's animation, drawn now unless one newer than its results is there."""
-    from .animate import animate
+def _fresh_animation(folder: Path, claim, on_warning) -> tuple[Path | None, str | None]:
+    """The folder's animation (with its defaults), drawn now unless one newer than its results is there
+    (an animation drawn with other options is kept); else (None, why not)."""
+    from .animate import ANIMATION_NAME, animate
     from .scene import MissingSignals
     path, csv = folder / ANIMATION_NAME, folder / CSV_NAME
     if path.is_file() and path.stat().st_mtime_ns >= csv.stat().st_mtime_ns:
         return path, None
     try:
-        return animate(folder, path), None
+        return animate(folder, path, claim=claim, on_warning=on_warning), None
     except MissingSignals as e:
         return None, str(e)
 
 
-def write_report(results: Path) -> Path:
-    """RESULTS/report.html from the folder's summary.json and results.csv (figures and animation made as needed)."""
+def write_report(results: Path, on_notice=None, on_warning=None) -> Path:
+    """RESULTS/report.html from the folder's summary.json and results.csv (figures and animation made as
+    needed), holding the folder while it writes; each file is listed as the run's own before it is written."""
     from .figures import paper_figures
+    from .lock import folder_lock
+    from .run_folder import claim
     folder = Path(results)
-    summary_path = folder / SUMMARY_NAME
-    if not summary_path.is_file():
-        raise FileNotFoundError(f"no run summary: {summary_path} (is {folder} a results folder of quadload run?)")
-    s = json.loads(summary_path.read_text(encoding="utf-8"))
-    if (folder / CSV_NAME).is_file():
-        written = paper_figures(folder)
-        animation, problem = _fresh_animation(folder)
-    else:
-        written, animation, problem = [], None, f"{folder / CSV_NAME} does not exist"
+    with folder_lock(folder, "report", on_notice, create=False):
+        s = load_summary(folder, on_warning)
+        if s is None:
+            raise FileNotFoundError(f"no run summary: {folder / SUMMARY_NAME} (is {folder} a results folder of "
+                                    "quadload run?)")
+
+        def own(name):
+            claim(folder, name)
+
+        if (folder / CSV_NAME).is_file():
+            written = paper_figures(folder, own, on_warning)
+            animation, problem = _fresh_animation(folder, own, on_warning)
+        else:
+            written, animation, problem = [], None, f"{folder / CSV_NAME} does not exist"
+        own(REPORT_NAME)
+        return atomic.write_text(folder / REPORT_NAME, _page(s, folder, written, animation, problem))
+
+
+def _page(s: dict, folder: Path, written: list[Path], animation: Path | None, problem: str | None) -> str:
     title = f"quadload run: {Path(s.get('scenario', folder.name)).stem}"
     sections = [("Scenario and settings", _settings(s)), ("Scores", _scores(s)),
                 ("Figures", _figures(folder, written)), ("Animation", _animation(animation, problem)),
                 ("Warnings", _warnings(s)), ("Provenance", _provenance(s))]
     body = "\n".join(f'<h2 id="{_e(h.lower().split()[0])}">{_e(h)}</h2>\n{text}' for h, text in sections)
-    page = (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>{_e(title)}</title>\n'
+    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>{_e(title)}</title>\n'
             f"<style>{STYLE}</style>\n</head>\n<body>\n<h1>{_e(title)}</h1>\n{_status(s)}\n{body}\n</body>\n</html>\n")
-    target = folder / REPORT_NAME
-    tmp = target.with_name(f".{REPORT_NAME}.tmp")
-    tmp.write_text(page, encoding="utf-8")
-    tmp.replace(target)
-    return target

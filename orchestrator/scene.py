@@ -9,7 +9,6 @@ start values), else the Plant's default.
 """
 from __future__ import annotations
 
-import json
 import math
 import re
 from dataclasses import dataclass
@@ -21,8 +20,7 @@ from components.errors import QuadloadError
 from components.plant.params import BOX_SIZE
 
 from .figures import REF
-from .plot import read_results
-from .results import CSV_NAME, SUMMARY_NAME
+from .results import CSV_NAME, load_summary, read_results
 
 
 class MissingSignals(QuadloadError, ValueError):
@@ -103,16 +101,6 @@ def _missing_message(csv: Path, missing: dict[str, list[str]]) -> str:
             "[record] variables and run it again")
 
 
-def _summary(folder: Path) -> dict:
-    path = folder / SUMMARY_NAME
-    if not path.is_file():
-        return {}
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        raise MissingSignals(f"{path}: not a readable run summary: {e}") from None
-
-
 def box_size(summary: dict, p: str) -> np.ndarray:
     """The load's box edges: the run's start values of p.load.size[1..3], else the Plant's default."""
     values = summary.get("start_values", {}).get(p, {})
@@ -126,8 +114,9 @@ def box_size(summary: dict, p: str) -> np.ndarray:
     return np.array(size)
 
 
-def read_scene(results: Path) -> Scene:
-    """The Scene of a results folder (or of its results.csv); MissingSignals names what is not there."""
+def read_scene(results: Path, on_warning=None) -> Scene:
+    """The Scene of a results folder (or of its results.csv); MissingSignals names what is not there.
+    on_warning hears of a summary that cannot be read (the box is then the default) or a cut CSV row."""
     results = Path(results)
     folder = results if results.is_dir() else results.parent
     csv = folder / CSV_NAME if results.is_dir() else results
@@ -135,7 +124,7 @@ def read_scene(results: Path) -> Scene:
         raise FileNotFoundError(f"no such results folder or file: {results}")
     if not csv.is_file():
         raise FileNotFoundError(f"no results file: {csv}")
-    columns, data = read_results(csv)
+    columns, data = read_results(csv, on_warning)
     p = plant_instance(columns)
     need = required(columns, p)
     at = {c: k for k, c in enumerate(columns)}
@@ -154,7 +143,7 @@ def read_scene(results: Path) -> Scene:
     q = cols(need[f"{p}.cable[*].q[*]"], n, 3)
     length = cols(need[f"{p}.cable[*].l"], n)
     ref_names = [REF.format(i) for i in (1, 2, 3)]
-    summary = _summary(folder)
+    summary = load_summary(folder, on_warning) or {}
     return Scene(t=data[:, 0], load_x=cols(need[f"{p}.load.x[*]"], 3), load_R=cols(need[f"{p}.load.R[*]"], 3, 3),
                  size=box_size(summary, p), quad_x=quad_x, quad_R=cols(need[f"{p}.quad[*].R[*]"], n, 3, 3),
                  thrust=cols(need[f"{p}.quad[*].f"], n), anchor=quad_x + length[..., None] * q,

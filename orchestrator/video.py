@@ -1,12 +1,11 @@
 """Frames (RGB images of one size) into a GIF through Pillow, or an MP4 through ffmpeg.
 
-The file appears complete or not at all (written beside it, then renamed). The same frames give
-the same bytes: no time stamps, no encoder version in the file.
+The file appears complete or not at all (orchestrator/atomic.py). The same frames give the same
+bytes: no time stamps, no encoder version in the file.
 """
 from __future__ import annotations
 
 import itertools
-import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -14,11 +13,9 @@ from typing import Callable, Iterable
 
 from PIL import Image
 
+from . import atomic
+
 FORMATS = (".gif", ".mp4")
-
-
-def _temporary(target: Path) -> Path:
-    return target.with_name(f".{target.name}.{os.getpid()}.tmp")
 
 
 def _gif(target: Path, fps: int, frames: Iterable[Image.Image]) -> None:
@@ -27,12 +24,8 @@ def _gif(target: Path, fps: int, frames: Iterable[Image.Image]) -> None:
     kept = [f.quantize(256, dither=Image.Dither.NONE) for f in frames]
     if not kept:
         raise ValueError(f"{target}: no frame to write")
-    tmp = _temporary(target)
-    try:
+    with atomic.replacing(target) as tmp:
         kept[0].save(tmp, format="GIF", save_all=True, append_images=kept[1:], duration=round(1000 / fps), loop=0)
-        os.replace(tmp, target)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _mp4(target: Path, fps: int, frames: Iterable[Image.Image]) -> None:
@@ -40,28 +33,28 @@ def _mp4(target: Path, fps: int, frames: Iterable[Image.Image]) -> None:
     first = next(frames, None)
     if first is None:
         raise ValueError(f"{target}: no frame to write")
-    tmp = _temporary(target)
     w, h = first.size
-    command = ["ffmpeg", "-v", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", str(fps),
-               "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white", "-c:v", "libx264", "-pix_fmt", "yuv420p",
-               "-map_metadata", "-1", "-fflags", "+bitexact", "-flags:v", "+bitexact", "-f", "mp4", str(tmp)]
-    proc = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-    try:
+    with atomic.replacing(target) as tmp:
+        command = ["ffmpeg", "-v", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", str(fps),
+                   "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white", "-c:v", "libx264",
+                   "-pix_fmt", "yuv420p", "-map_metadata", "-1", "-fflags", "+bitexact", "-flags:v", "+bitexact",
+                   "-f", "mp4", str(tmp)]
+        proc = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         try:
-            for frame in itertools.chain([first], frames):
-                proc.stdin.write(frame.tobytes())
-        except BrokenPipeError:
-            pass   # ffmpeg stopped: its message follows
-        proc.stdin.close()
-        err = proc.stderr.read().decode(errors="replace").strip()
-        if proc.wait() != 0:
-            raise ValueError(f"{target}: ffmpeg failed: {err.splitlines()[-1] if err else f'exit status {proc.returncode}'}")
-        os.replace(tmp, target)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        tmp.unlink(missing_ok=True)
+            try:
+                for frame in itertools.chain([first], frames):
+                    proc.stdin.write(frame.tobytes())
+            except BrokenPipeError:
+                pass   # ffmpeg stopped: its message follows
+            proc.stdin.close()
+            err = proc.stderr.read().decode(errors="replace").strip()
+            if proc.wait() != 0:
+                raise ValueError(f"{target}: ffmpeg failed: "
+                                 + (err.splitlines()[-1] if err else f"exit status {proc.returncode}"))
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
 
 
 def writer_for(target: Path, fps: int) -> Callable[[Iterable[Image.Image]], None]:

@@ -79,6 +79,13 @@ def test_run_with_report_writes_it_at_the_end(tmp_path):
     assert out.strip().splitlines()[-1] == str(folder / "report.html")
     page = (folder / "report.html").read_text(encoding="utf-8")
     assert set(figure_images(page)) == {"tracking", "trajectory3d", "errors", "cables", "thrusts", "animation"}
+    # the report and its animation are the run's own files: a rerun into the folder removes them
+    files = json.loads((folder / "summary.json").read_text())["files"]
+    assert {"animation.gif", "report.html"} <= set(files)
+    rc, _, err = cli("run", SCENARIOS / "paper_nominal.toml", "--backend", "direct", "--set", "stop_time=0.1",
+                     "--out", folder)
+    assert rc == 0, err
+    assert not (folder / "report.html").exists() and not (folder / "animation.gif").exists()
 
 
 def test_a_run_without_the_signals_still_gets_a_report_that_says_why(tmp_path):
@@ -97,3 +104,16 @@ def test_report_needs_a_run_summary(tmp_path):
     assert rc == 1 and out == ""
     assert err.strip() == (f"quadload: error: no run summary: {tmp_path / 'summary.json'} "
                            f"(is {tmp_path} a results folder of quadload run?)")
+
+
+def test_warnings_show_as_the_run_summarised_them_with_every_episode():
+    from orchestrator.report import _warnings
+    text = _warnings({"warnings": ["instance 'plant': Plant: cable 3 in compression 2 times from t = 0.028 s to "
+                                   "0.2 s, worst tension -1.7 N"],
+                      "episodes": [{"instance": "plant", "subject": "cable 3", "condition": "compression",
+                                    "start": 0.028, "end": 0.05, "worst": -1.7, "unit": "N"},
+                                   {"instance": "plant", "subject": "cable 3", "condition": "compression",
+                                    "start": 0.19, "end": None, "worst": -0.2, "unit": "N"}]})
+    assert "<li>instance &#x27;plant&#x27;: Plant: cable 3 in compression 2 times" in text
+    assert "every episode (2)" in text and "(end of run)" in text and "-1.7 N" in text
+    assert _warnings({"warnings": []}) == "<p>No warning.</p>"
