@@ -72,3 +72,16 @@ def test_fmu_and_direct_backends_write_the_same_bytes(run, name, n):
     fmu, direct = run(name, n, "fmu"), run(name, n, "direct")
     assert fmu.status == direct.status == "ok", (fmu.error, direct.error)
     assert direct.csv.read_bytes() == fmu.csv.read_bytes()
+
+
+def test_an_attachment_point_moved_in_the_plant_and_the_controller_still_tracks(tmp_path):
+    """attach[2].r overridden, for the plant and the load controller's allocation alike (each has its
+    own copy of the layout: the scenario sets both)."""
+    moved = [0.3, 1.5, 0.1]
+    sets = ["quadrotors=6", "stop_time=10", f"plant.attach[2].r={moved}", f"ctrl.attach[2].r={moved}"]
+    r = run_scenario(SCENARIOS / "multirate_default.toml", tmp_path, sets, "direct")
+    assert r.status == "ok", r.error
+    assert [r.summary["start_values"][i][f"attach[2].r[{k}]"] for i in ("plant", "ctrl") for k in (1, 2, 3)] == moved * 2
+    res = read_csv(r.csv)
+    late = res["time"] >= 5.0
+    assert max(float(np.max(np.abs(res[f"ctrl.ctrl.e_x[{k}]"][late]))) for k in (1, 2, 3)) < TOLERANCE
