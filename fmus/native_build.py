@@ -27,6 +27,7 @@ from xml.etree import ElementTree
 from components.native import NativeUnavailable, cache_dir, compiler
 
 from .archive import write_zip
+from .build_cache import cached
 from .description import model_description
 from .layout import header, layout
 from .registry import entry, make_block
@@ -39,6 +40,7 @@ LIBS = ("-lm",)
 COMMON = ("models/model_support.c", "models/model_common.c", "models/py_text.c")
 # a kernel (components/native/<x>.c) sits in the flat sources/ as kernel_<x>.c: its model may share its name
 KERNEL_PREFIX = "kernel_"
+GENERATION_TOOL = "quadload fmus (native C model)"     # modelDescription's generationTool: one of ours
 LOG_CATEGORIES = {
     "logStatusWarning": "warnings (e.g. a cable in compression)",
     "logStatusDiscard": "a rejected step and why",
@@ -104,14 +106,15 @@ def guid_of(sources: dict[str, bytes]) -> str:
     return line.split('"')[1].strip("{}")
 
 
-def compile_binary(name: str, sources: dict[str, bytes], dest: Path) -> Path:
-    """Compile `sources` into dest (a shared library exporting the fmi2 functions)."""
+def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None) -> Path:
+    """Compile `sources` into dest (a shared library exporting the fmi2 functions); units: the
+    translation units, default every .c file (a file that includes another names fewer)."""
     with tempfile.TemporaryDirectory(prefix=f"quadload_{name}_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
         for file, data in sources.items():
             (src / file).write_bytes(data)
-        c_files = sorted(f for f in sources if f.endswith(".c"))
+        c_files = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
         # compiled from the folder by bare names: the binary holds no path of this machine
         cmd = [compiler(), *CFLAGS, f"-I{fmi_headers()}", "-I.", "-o", "out.so", *c_files, *LIBS]
         r = subprocess.run(cmd, cwd=src, capture_output=True, text=True)
@@ -129,7 +132,7 @@ def fmu_entries(name: str, root: Path = ROOT) -> dict[str, bytes]:
     block = make_block(name)
     c_files = tuple(sorted(f for f in sources if f.endswith(".c")))
     md = model_description(block.interface, name, guid_of(sources), LOG_CATEGORIES,
-                           "quadload fmus (native C model)", needs_execution_tool=False, source_files=c_files)
+                           GENERATION_TOOL, needs_execution_tool=False, source_files=c_files)
     ElementTree.indent(md, space="\t")
     entries = {"modelDescription.xml": b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(md) + b"\n",
                f"binaries/{platform_folder()}/{name}{library_suffix()}": binary}
@@ -146,13 +149,17 @@ def build_hash(name: str, root: Path = ROOT) -> str:
 
 def build_native(name: str, out: Path, root: Path = ROOT) -> Path:
     """out/<name>.fmu, from the build cache when the same sources were built before."""
-    cached = cached_build(name, root)
-    out.mkdir(parents=True, exist_ok=True)
-    dest = out / f"{name}.fmu"
-    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=out)
+    built = cached_build(name, root)
+    return _atomically(out / f"{name}.fmu", lambda tmp: shutil.copyfile(built, tmp))
+
+
+def _atomically(dest: Path, write) -> Path:
+    """write(path) into a temporary file beside dest, then renamed onto it: readers see all or nothing."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", dir=dest.parent)
     os.close(fd)
     try:
-        shutil.copyfile(cached, tmp)
+        write(Path(tmp))
         os.replace(tmp, dest)
     finally:
         if os.path.exists(tmp):
@@ -165,9 +172,17 @@ def fmu_cache() -> Path:
 
 
 def cached_build(name: str, root: Path = ROOT) -> Path:
-    """The cached FMU of these sources, built now if there is none (atomically: a concurrent build of
-    the same sources writes the same bytes, and the last rename wins)."""
+    """The cached FMU of these sources, built now if there is none: atomically, and once when several
+    processes ask at the same time (fmus/build_cache.py)."""
     path = fmu_cache() / f"{name}_{build_hash(name, root)}.fmu"
-    if not path.is_file():
-        write_zip(path, fmu_entries(name, root))
-    return path
+    return cached(path, lambda dest: write_zip(dest, fmu_entries(name, root)))
+
+
+def cached_library(name: str, sources: dict[str, bytes], units) -> Path:
+    """A shared library of `sources` (flat, as an FMU's sources/; translation units `units`) in the
+    build cache beside the FMUs, keyed by their hash, the flags, the compiler and the platform."""
+    h = hashlib.sha256(repr((CFLAGS, LIBS, compiler(), platform_folder(), platform.machine(), sorted(units))).encode())
+    for file in sorted(sources):
+        h.update(file.encode() + b"\0" + sources[file] + b"\0")
+    path = fmu_cache().parent / "libraries" / f"{name}_{h.hexdigest()[:16]}{library_suffix()}"
+    return cached(path, lambda dest: _atomically(dest, lambda tmp: compile_binary(name, sources, tmp, units)))

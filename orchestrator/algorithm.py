@@ -17,8 +17,8 @@ When a target instance T (step n_T) steps at m, an input fed by source S (step n
 Recorded values at t: each instance's outputs at its latest communication point <= t, and the
 inputs it was last given (held over its step, as FMI holds them).
 Warnings the instances report (fmi2Warning log messages, or a block's warn()) are taken after
-initialisation and after every step, kept once each (at most MAX_WARNINGS, the rest counted) and
-passed to `on_warning` as they come.
+initialisation and after every step and passed to `on_warning` as they come, as "instance 'NAME':
+text" (orchestrator/warning_log.py keeps them).
 """
 from __future__ import annotations
 
@@ -29,8 +29,6 @@ from .errors import SimulationError
 from .picking import finite_check, picker
 from .structure import SystemStructure
 from .timebase import to_seconds
-
-MAX_WARNINGS = 100
 
 
 class _Run:
@@ -103,8 +101,7 @@ class _Feed:
 class Master:
     def __init__(self, structure: SystemStructure, slaves: dict, observers=(), manipulators=(), on_warning=None):
         sc = structure.scenario
-        self.warnings: list[str] = []  # "instance 'NAME': text", each once, in the order they came
-        self.more_warnings, self._warned, self.on_warning = 0, set(), on_warning
+        self.on_warning = on_warning
         self.structure, self.observers = structure, list(observers)
         self.base, self.start = sc.base_step, sc.start
         self.total = (sc.stop - sc.start) // sc.base_step  # base steps in the run
@@ -272,19 +269,11 @@ class Master:
             self._call(self.m, run.slave.terminate)
 
     def collect_warnings(self, *runs: _Run) -> None:
-        """Take what the instances (default: all) warned of; new texts go to `warnings` and on_warning."""
+        """Take what the instances (default: all) warned of, and hand it to on_warning."""
         for run in runs or self.runs.values():
             for text in run.slave.warnings():
-                message = f"instance '{run.name}': {text}"
-                if message in self._warned:
-                    continue
-                if len(self.warnings) >= MAX_WARNINGS:
-                    self.more_warnings += 1
-                    continue
-                self._warned.add(message)
-                self.warnings.append(message)
                 if self.on_warning is not None:
-                    self.on_warning(message)
+                    self.on_warning(f"instance '{run.name}': {text}")
 
     def _record(self, m: int) -> None:
         picked = []

@@ -31,13 +31,16 @@ def _run(args) -> int:
     with stop_requests() as stop:
         result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
                               observers=[ProgressBar()] if show else [], on_warning=warn, on_notice=_note,
-                              stop=stop, then=_figures)
+                              stop=stop, then=_figures, verbose=args.verbose)
     if result.status == "interrupted":
         print(f"{PROG}: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
         return exit_status(result.signal)
-    if result.status != "ok":
-        print(f"{PROG}: run failed: {result.error}" + ("" if str(result.folder) in result.error else
-              f" (what was recorded is in {result.folder})"), file=sys.stderr)
+    if result.status != "ok":  # what is wrong first, then the record of it for those who want it
+        print(f"{PROG}: run failed: {result.headline}", file=sys.stderr)
+        if result.headline != result.error:
+            print(f"  details: {result.error}", file=sys.stderr)
+        if str(result.folder) not in result.headline:  # a recording error names its file already
+            print(f"  what was recorded is in {result.folder}", file=sys.stderr)
         return 1
     if stop():
         print(f"{PROG}: interrupted by {signal_name(stop.signum)} after the run completed, before its figures "
@@ -185,6 +188,8 @@ def parser() -> argparse.ArgumentParser:
     _scenario_args(run)
     run.add_argument("--out", type=Path, help="results folder (default: results/<scenario name>)")
     run.add_argument("--quiet", action="store_true", help="no progress bar (it is shown only on a terminal anyway)")
+    run.add_argument("--verbose", "-v", action="store_true", help="every warning as it comes; by default a "
+                     "model's recurring episodes (a cable in compression) are summarised, one line each")
     run.add_argument("--report", action="store_true", help="then write RESULTS/report.html (as quadload report does)")
     run.set_defaults(func=_run)
 

@@ -3,7 +3,8 @@
 Whatever happens once instances exist, every instance is closed (terminated where FMI allows,
 always freed), the CSV keeps what was recorded and summary.json says ok, failed or interrupted and
 why. Warnings (of the structure, then of the instances as they run) go to `on_warning` once each and
-into summary.json.
+into summary.json, a model's episodes (a cable in compression) summarised (warning_log.py); a
+failure's first line for people is summary.json's error_headline (failure.py).
 
 The run holds its folder's lock (lock.py) from before it touches a file to after its last one: it
 first removes the files of the run before (run_folder.py), then writes its own. Given a StopRequest
@@ -13,15 +14,16 @@ from __future__ import annotations
 
 import contextlib
 import datetime
-import re
 import time as clock
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import patterns
 from .algorithm import Master
 from .backends import make_backend
 from .errors import SimulationError
+from .failure import headline, where_set
+from .fmu_supply import notice as supply_notice
+from .fmu_supply import supply
 from .lock import folder_lock
 from .manipulators import Overrides
 from .observers import FiniteGuard
@@ -32,6 +34,7 @@ from .signals import Interrupted, name
 from .scenario import load_scenario
 from .structure import build_structure
 from .timebase import to_seconds
+from .warning_log import WarningLog
 
 
 @dataclass
@@ -46,6 +49,11 @@ class RunResult:
     def csv(self) -> Path:
         return self.folder / CSV_NAME
 
+    @property
+    def headline(self) -> str | None:
+        """The error's first line for people: what is wrong and where it was set (failure.py)."""
+        return self.summary.get("error_headline") or self.error
+
 
 def _metrics(master: Master | None, structure, recorder: CsvRecorder) -> dict:
     if master is None:
@@ -56,27 +64,17 @@ def _metrics(master: Master | None, structure, recorder: CsvRecorder) -> dict:
                           for r in master.runs.values()}}
 
 
-def _where_set(structure, error: SimulationError) -> str:
-    """For an error about a parameter ("parameter 'attach[j].r': ..."), where the scenario set it."""
-    m = re.search(r"parameter '([^']+)'", error.detail)
-    if not m or error.instance not in structure.order:
-        return ""
-    named = re.compile(re.escape(m[1]).replace(r"\[j\]", r"\[\d+\]") + r"(\[[\d,]+\])?\Z")
-    model = structure.instance(error.instance).model
-    denoted = [v for v in model.names("parameter", "input") if named.match(v)]
-    if not denoted:
-        return ""
-    hits = [s for s in structure.scenario.instance(error.instance).settings
-            if any(v == s.name or patterns.match(s.name, v) is not None for v in denoted)]
-    if not hits:
-        return " [not set by the scenario: the model's default]"
-    return " [set by " + "; ".join(dict.fromkeys(f"{s.where}: {s.key}" for s in hits)) + "]"
-
-
 @contextlib.contextmanager
-def opened(path, assignments=(), backend: str = "fmu", fmu_dir: Path | None = None):
-    """(structure, backend) of a scenario file, checked; the backend is closed on leaving."""
+def opened(path, assignments=(), backend: str = "fmu", fmu_dir: Path | None = None, build: bool = False,
+           on_notice=None):
+    """(structure, backend) of a scenario file, checked; the backend is closed on leaving.
+    build: first build the FMUs that fmu_dir lacks or holds stale (orchestrator/fmu_supply.py),
+    saying so in one line to on_notice."""
     sc = load_scenario(path, assignments, fmu_dir)
+    if build and backend == "fmu":
+        built = supply(sc)
+        if built and on_notice is not None:
+            on_notice(supply_notice(built, sc.fmu_dir))
     host = make_backend(backend, sc)
     try:
         models = {i.model: host.model(i.model, f"instances.{i.name}.model") for i in sc.instances}
@@ -93,13 +91,14 @@ def check_scenario(path, assignments=(), backend: str = "fmu", fmu_dir: Path | N
 
 def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "fmu",
                  fmu_dir: Path | None = None, observers=(), on_warning=None, on_notice=None, stop=None,
-                 then=None) -> RunResult:
+                 then=None, build: bool = True, verbose: bool = False) -> RunResult:
     """Run a scenario file; ScenarioError before anything runs, FolderLocked if another process
     writes the folder, else a RunResult. on_notice(text) hears of a stale lock taken over and of the
     files of the run before replaced; stop() true ends the run at a step boundary; then(folder, claim)
     runs after a completed run, still holding the folder, claim(name) listing a file it writes."""
     began = clock.monotonic()
-    with opened(path, assignments, backend, fmu_dir) as (structure, host):
+    log = WarningLog(on_warning, verbose)
+    with opened(path, assignments, backend, fmu_dir, build, on_notice) as (structure, host):
         sc = structure.scenario
         folder = Path(out) if out is not None else Path("results") / sc.path.stem
         with folder_lock(folder, "run", on_notice):
@@ -119,11 +118,10 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                        "files": [SUMMARY_NAME, CSV_NAME]}
             write_summary(folder, summary)
             for w in structure.warnings:
-                if on_warning is not None:
-                    on_warning(w)
+                log.take(w)
             scores = [ErrorScores(sc.metrics, sc.where())] if sc.metrics else []
             result = _execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(),
-                              *scores, *observers], began, on_warning, stop)
+                              *scores, *observers], began, log, stop)
             if then is not None and result.status == "ok" and not (stop is not None and stop()):
                 then(folder, lambda name: _claim(folder, summary, name))
             return result
@@ -140,13 +138,13 @@ def _interruption(master: Master | None, signum: int | None) -> str:
     return f"interrupted {by}" + (f" at t = {master.seconds(master.m)!r} s" if master is not None else "")
 
 
-def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float, on_warning=None,
+def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float, log: WarningLog,
              stop=None) -> RunResult:
     slaves, master, status, error, signum = {}, None, "failed", None, None
     try:
         for inst in structure.instances:
             slaves[inst.name] = host.instantiate(inst.model, inst.name, inst.values)
-        master = Master(structure, slaves, observers, [Overrides(structure.overrides)], on_warning)
+        master = Master(structure, slaves, observers, [Overrides(structure.overrides)], log.take)
         master.initialize()
         master.run(stop)
         if stop is not None and stop():
@@ -157,7 +155,8 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
             observers[0].flush()  # a full disk fails the run before it is called complete
             status = "ok"
     except SimulationError as e:
-        error = str(e) + _where_set(structure, e)
+        error = str(e) + where_set(structure, e)
+        summary["error_headline"] = headline(structure, e)
     except RecordingError as e:
         error = str(e)
     except KeyboardInterrupt as e:
@@ -170,10 +169,8 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
     finally:
         if master is not None:
             master.collect_warnings()  # also what was logged during a failed call
-            more = [f"... and {master.more_warnings} more warnings"] if master.more_warnings else []
-            summary["warnings"] = list(structure.warnings) + master.warnings + more
-            if more and on_warning is not None:
-                on_warning(more[0])
+        log.finish()
+        summary.update(log.summary())
         for slave in reversed(list(slaves.values())):
             slave.close()
         for obs in observers:

@@ -62,9 +62,10 @@ def test_a_failing_fmu_stops_the_run_cleanly(tmp_path, registered_fmus, fmi_call
     rc, stdout, stderr = quadload("run", SCENARIOS / "toy_fault.toml", "--out", out, "--fmus", registered_fmus,
                                   "--backend", backend)
     assert rc == 1
-    [line] = stderr.strip().splitlines()
-    assert line.startswith("quadload: run failed: instance 'faulty': fmi2DoStep ")
-    assert "at t = 1.0 s" in line and "injected fault at t = 1.0" in line and "Traceback" not in stderr
+    headline, details, recorded = stderr.strip().splitlines()  # what is wrong, then the record of it
+    assert headline == "quadload: run failed: instance 'faulty' failed at t = 1.0 s: injected fault at t = 1.0"
+    assert details.startswith("  details: instance 'faulty': fmi2DoStep ") and "at t = 1.0 s" in details
+    assert recorded == f"  what was recorded is in {out}" and "Traceback" not in stderr
     res = read_csv(out / "results.csv")
     assert res["time"][-1] == 1.0 and len(res) == 11
     np.testing.assert_allclose(res["integrator.x"], res["time"], atol=1e-12)

@@ -103,10 +103,12 @@ def test_a_failing_fmi_call_is_reported_and_everything_is_freed(tmp_path, regist
         rc, stdout, stderr = quadload("run", LOOP, "--fmus", registered_fmus, "--out", out, *SHORT)
     assert faults.fired == [(instance, call, nth)]
     assert rc == 1 and stdout == "" and "Traceback" not in stderr
-    line = stderr.strip().splitlines()[-1]
+    headline, details, recorded = stderr.strip().splitlines()[-3:]
     what = "failed: Exception: Failed to instantiate model" if call == "fmi2Instantiate" else f"returned {status}"
-    assert line.startswith(f"quadload: run failed: instance '{instance}': {call} {what}"), line
-    assert (" at t = " in line) == (call != "fmi2Instantiate")  # instantiation has no time yet
+    assert headline.startswith(f"quadload: run failed: instance '{instance}' failed in ") and "fmi2" not in headline
+    assert details.startswith(f"  details: instance '{instance}': {call} {what}"), details
+    assert (" at t = " in details) == (call != "fmi2Instantiate")  # instantiation has no time yet
+    assert recorded == f"  what was recorded is in {out}"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["error"].startswith(f"instance '{instance}': {call} ")
     lifecycle.check_all_freed()
@@ -151,8 +153,9 @@ def test_through_the_command_line_in_a_fresh_process(tmp_path, registered_fmus):
     r = _cli("orchestrator.faults", "--fault", "plant.fmi2DoStep:4=error", "run", SCENARIOS / "plant_hover.toml",
              "--fmus", registered_fmus, "--out", out, "--set", "stop_time=0.01")
     assert r.returncode == 1, r.stderr
-    assert r.stderr.strip().splitlines()[-1] == (f"quadload: run failed: instance 'plant': fmi2DoStep returned error "
-                                                 f"at t = 0.003 s (what was recorded is in {out})")
+    assert r.stderr.strip().splitlines()[-3:] == [
+        "quadload: run failed: instance 'plant' failed in a step at t = 0.003 s, giving no reason",
+        "  details: instance 'plant': fmi2DoStep returned error at t = 0.003 s", f"  what was recorded is in {out}"]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["metrics"]["instances"]["plant"]["steps"] == 3
     assert (out / "results.csv").read_text().count("\n") == 1 + 1  # header and t = 0 (recorded every 0.01 s)
@@ -164,6 +167,7 @@ def test_a_python_exception_in_an_fmu_is_a_status_not_a_crash(tmp_path, register
     out = tmp_path / "fault"
     r = _cli("orchestrator", "run", SCENARIOS / "toy_fault.toml", "--fmus", registered_fmus, "--out", out)
     assert r.returncode == 1 and "Traceback" not in r.stderr
-    assert ("quadload: run failed: instance 'faulty': fmi2DoStep returned discard at t = 1.0 s: ToyFaulty.do_step("
-            "t=1.0, h=0.1) failed: RuntimeError: injected fault at t = 1.0") in r.stderr
+    assert ("quadload: run failed: instance 'faulty' failed at t = 1.0 s: injected fault at t = 1.0\n  details: "
+            "instance 'faulty': fmi2DoStep returned discard at t = 1.0 s: ToyFaulty.do_step(t=1.0, h=0.1) failed: "
+            "RuntimeError: injected fault at t = 1.0") in r.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"

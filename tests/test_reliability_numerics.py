@@ -115,6 +115,9 @@ COMPRESSED = ["--set", "plant.init.cable[3].l=0.98", "--set", "stop_time=0.005"]
 
 
 def test_a_compressed_bilateral_cable_is_a_warning_with_both_backends(tmp_path, registered_fmus, quadload):
+    """Cable 3, 2 cm short, pushes from t = 0 to the end and pushes cables 1 and 4 into compression
+    for a few steps: by default one line per cable (episodes, span, worst tension), every episode
+    in summary.json; with -v each model message as well, as it comes."""
     warnings = {}
     for backend in BACKENDS:
         out = tmp_path / backend
@@ -122,15 +125,23 @@ def test_a_compressed_bilateral_cable_is_a_warning_with_both_backends(tmp_path, 
                                       "--backend", backend, "--out", out, *COMPRESSED)
         assert rc == 0, stderr
         lines = stderr.strip().splitlines()
-        assert lines[0] == ("quadload: warning: instance 'plant': Plant: cable 3 in compression (tension -200 N) at "
-                            "t = 0 s; a real cable would go slack (cable.tension_only = true)")
-        assert all(line.startswith("quadload: warning: instance 'plant': Plant: cable ") for line in lines)
-        assert len(set(lines)) == len(lines)  # each once
+        assert lines[0] == ("quadload: warning: instance 'plant': Plant: cable 3 in compression once from t = 0 s to "
+                            "the end of the run, worst tension -200 N (or beyond: still in compression at the end); "
+                            "a real cable would go slack (cable.tension_only = true)")
+        assert [line.split(" in compression")[0][-7:] for line in lines] == ["cable 3", "cable 1", "cable 4"]
         summary = json.loads((out / "summary.json").read_text())
         assert summary["status"] == "ok"
         assert ["quadload: warning: " + w for w in summary["warnings"]] == lines
-        warnings[backend] = summary["warnings"]
+        assert [(e["subject"], e["start"], e["end"]) for e in summary["episodes"]] == [
+            ("cable 3", 0.0, None), ("cable 1", 0.001, 0.005), ("cable 4", 0.001, 0.003)]
+        warnings[backend] = summary["warnings"], summary["episodes"]
     assert warnings["fmu"] == warnings["direct"]  # same texts, same order, both at initialisation
+    rc, _, stderr = quadload("run", SCENARIOS / "plant_hover.toml", "--fmus", registered_fmus, "--out",
+                             tmp_path / "verbose", "-v", *COMPRESSED)
+    lines = stderr.strip().splitlines()
+    assert rc == 0 and lines[0] == ("quadload: warning: instance 'plant': Plant: cable 3 in compression (tension "
+                                    "-200 N) at t = 0 s; a real cable would go slack (cable.tension_only = true)")
+    assert len(lines) == 5 + 3 and lines[5:] == ["quadload: warning: " + w for w in summary["warnings"]]
 
 
 def test_a_tension_only_cable_does_not_warn(tmp_path, registered_fmus, quadload):

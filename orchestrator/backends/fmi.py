@@ -136,10 +136,14 @@ class FmuSlave:
             if e.status >= ERROR:
                 self._state = "broken"
             label = STATUS[e.status] if 0 <= e.status < len(STATUS) else f"illegal status {e.status}"
-            said = "; ".join(" ".join(text.split()) for serial, _, text in self.messages if serial > mark)
-            raise SimulationError(self.name, f"{what} returned {label}", said) from None
-        except Exception as e:
-            raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}") from None
+            raise SimulationError(self.name, f"{what} returned {label}", self._said_since(mark)) from None
+        except Exception as e:  # e.g. fmpy's for a NULL instance: the FMU may have said why
+            said = self._said_since(mark)
+            raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}"
+                                  + (f"; {said}" if said else "")) from None
+
+    def _said_since(self, mark: int) -> str:
+        return "; ".join(" ".join(text.split()) for serial, _, text in self.messages if serial > mark)
 
     def accessor(self, names: list[str]):
         groups: dict[str, tuple[list[int], list[int]]] = {}
