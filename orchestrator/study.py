@@ -307,6 +307,19 @@ def convergence(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
                    {"axis": axis, "series": groups, "signal": g, "reference": o["reference"], "tolerance": tol})
 
 
+def direction(y: list[float]) -> str:
+    """How a series goes along the axis: "grows" or "shrinks" (at every step), else in words."""
+    steps = [b - a for a, b in zip(y, y[1:])]
+    if not steps:
+        return "one point: no direction"
+    if all(d > 0 for d in steps):
+        return "grows"
+    if all(d < 0 for d in steps):
+        return "shrinks"
+    overall = "grows" if y[-1] > y[0] else "shrinks" if y[-1] < y[0] else "ends where it began"
+    return f"neither grows nor shrinks at every step; overall it {overall}"
+
+
 def trend(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
     axis, error, after = o["axis"], o["error"], o["after"]
     rows, x, y = [], [], []
@@ -317,12 +330,13 @@ def trend(spec: _Spec, o: dict, results: list[CaseResult]) -> Section:
             x.append(r.case.label(axis)), y.append(mx)
     s = slope(x, y)
     lost = [row[0] for row in rows if not math.isfinite(row[3])]
+    way = direction(y)
     findings = [f"ultimate bound (max |error| after {fmt(after)} s): {fmt(y[0]) if y else '-'} m at {axis} = "
-                f"{fmt(x[0]) if x else '-'} down to {fmt(min(y)) if y else '-'} m; log-log slope {s:.2f}"
+                f"{fmt(x[0]) if x else '-'} to {fmt(y[-1]) if y else '-'} m at {axis} = {fmt(x[-1]) if x else '-'}"
+                f" ({way}); log-log slope {s:.2f}"
                 + (f"; did not complete at {axis} = " + ", ".join(fmt(a) for a in lost) if lost else "") + "."]
-    monotone = all(b <= a for a, b in zip(y, y[1:]))
-    findings.append("the bound shrinks at every step of the axis." if monotone and len(y) > 1 else
-                    "the bound does not shrink at every step of the axis.")
+    findings.append({"grows": "the bound grows at every step of the axis.",
+                     "shrinks": "the bound shrinks at every step of the axis."}.get(way, f"the bound {way}."))
     return Section(spec.sweep, "trend", "", "", [axis, "run", "MSE", f"max after {fmt(after)} s",
                    f"RMS after {fmt(after)} s"], rows, findings, {"axis": axis, "x": x, "y": y, "slope": s})
 

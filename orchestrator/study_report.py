@@ -132,8 +132,12 @@ def study(sweep_files, out: Path, quick: bool = False, workers: int | None = Non
         return _write_study(sweeps, out, workers, scheduler, fmu_dir, on_progress, command, on_notice)
 
 
+DEFAULT_TITLE = "Timescale-separation study"
+
+
 def _write_study(sweeps, out: Path, workers, scheduler, fmu_dir, on_progress, command, on_notice) -> Path:
-    head = ["# Timescale-separation study", ""]
+    titles = list(dict.fromkeys(sw.title for sw in sweeps if sw.title))
+    head = [f"# {'; '.join(titles) or DEFAULT_TITLE}", ""]
     if command:
         head += ["Reproduce with (the FMUs built first: `python -m fmus.build --out build/fmus`; see docs/study.md):",
                  "", "```", command, "```", ""]

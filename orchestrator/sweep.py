@@ -1,6 +1,7 @@
 """Sweep files (TOML): one base scenario, the settings to vary, every case its own co-simulation.
 
     description = "..."
+    title = "..."                         # the study report's title (default: "Timescale-separation study")
     base = "paper_nominal.toml"          # relative to the sweep file
     backend = "fmu"                       # or "direct"
     [set]                                 # --set assignments of every case
@@ -30,7 +31,8 @@ from .errors import ScenarioError
 from .scenario import read_toml
 
 BACKENDS = ("fmu", "direct")
-TOP = {"description": "free text", "base": "base scenario file, relative to the sweep file",
+TOP = {"description": "free text", "title": "the study report's title (default: 'Timescale-separation study')",
+       "base": "base scenario file, relative to the sweep file",
        "backend": f"one of {BACKENDS} (default fmu)", "set": "table: --set key -> value, for every case",
        "grid": "table: axis -> list of values (all combinations)", "cases": "array of tables with name and set",
        "quick": "table with set, grid, cases, study replacing the full ones for --quick", "study": "table: the analysis"}
@@ -58,6 +60,7 @@ class Sweep:
     cases: tuple[Case, ...]
     study: dict
     quick: bool
+    title: str = ""
 
     @property
     def name(self) -> str:
@@ -191,4 +194,7 @@ def load_sweep(path: Path | str, quick: bool = False, backend: str | None = None
     dup = next((n for n in names if names.count(n) > 1), None)
     if dup is not None:
         raise ScenarioError(file, "cases", f"two cases are named '{dup}'")
-    return Sweep(path, str(data.get("description", "")), base, backend, tuple(out), study, quick)
+    title = data.get("title", "")
+    if not isinstance(title, str):
+        raise ScenarioError(file, "title", f"must be a string: the study report's title, got {title!r}")
+    return Sweep(path, str(data.get("description", "")), base, backend, tuple(out), study, quick, title)

@@ -6,7 +6,7 @@ import re
 import pytest
 
 from orchestrator.errors import ScenarioError
-from orchestrator.study import slope
+from orchestrator.study import fmt, slope
 from orchestrator.study_report import study
 from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401 (fixtures)
 
@@ -112,3 +112,18 @@ def test_convergence_of_the_toy_loop_is_first_order_without_a_tolerance(tmp_path
                                                'signals = { x = "integrator.x", y = "gain.y" }'))
     with pytest.raises(ScenarioError, match=r"study\.signals: must name one signal group"):
         study([sweep], tmp_path / "out2", workers=1)
+
+
+def test_trend_states_a_growing_bound_as_growing_and_the_title_key_names_the_report(tmp_path):
+    """toy_loop is linear: x(t) = x0 (1 - h)^(t/h), so the bound after 0.5 s is proportional to x0, grows at
+    every step of the x0 axis with log-log slope 1 (to rounding), and the report says it grows."""
+    sweep = tmp_path / "growing.toml"
+    sweep.write_text(f'title = "Toy loop: the bound against the start value"\nbase = "{SCENARIOS / "toy_loop.toml"}"\n'
+                     'backend = "direct"\n[grid]\n"integrator.x0" = [0.5, 1.0, 2.0, 4.0]\n'
+                     '[study]\nkind = "trend"\naxis = "integrator.x0"\nerror = "integrator.x"\nafter = 0.5\n')
+    text = study([sweep], tmp_path / "out", workers=1).read_text()
+    assert text.startswith("# Toy loop: the bound against the start value\n")
+    bound = 0.99 ** 50          # explicit Euler, h = 0.01, x' = -x: the bound after 0.5 s for x0 = 1
+    assert (f"ultimate bound (max |error| after 0.5 s): {fmt(0.5 * bound)} m at integrator.x0 = 0.5 to "
+            f"{fmt(4.0 * bound)} m at integrator.x0 = 4 (grows); log-log slope 1.00.") in text
+    assert "the bound grows at every step of the axis." in text and "shrink" not in text
