@@ -42,6 +42,10 @@ def _run(args) -> int:
         if str(result.folder) not in result.headline:  # a recording error names its file already
             print(f"  what was recorded is in {result.folder}", file=sys.stderr)
         return 1
+    if stop():
+        print(f"{PROG}: interrupted by {signal_name(stop.signum)} after the run completed, before its figures "
+              f"(the results are in {result.folder})", file=sys.stderr)
+        return exit_status(stop.signum)
     m = result.summary["metrics"]
     print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
     if result.summary.get("scores"):
@@ -84,8 +88,9 @@ def _study(args) -> int:
 
 
 def _check(args) -> int:
-    from .run import check_scenario
-    st = check_scenario(args.scenario, args.set, args.backend, args.fmus)
+    from .value_check import check_values
+    checked = check_values(args.scenario, args.set, args.backend, args.fmus, on_notice=_note)
+    st = checked.structure
     sc = st.scenario
     print(f"{sc.path}: {len(st.instances)} instances, {len(st.connections)} connections, {sc.coupling}, "
           f"base step {to_seconds(sc.base_step)} s, {to_seconds(sc.stop - sc.start)} s")
@@ -93,8 +98,14 @@ def _check(args) -> int:
     if args.verbose:
         for c in st.connections:
             print(f"  {c.source}.{c.output} -> {c.target}.{c.input}   ({c.origin})")
-    for w in st.warnings:
+    for w in [*st.warnings, *checked.warnings]:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
+    if checked.problems:  # every one the models found, each where the scenario set it
+        print(f"{PROG}: error: {len(checked.problems)} parameter problems:" if len(checked.problems) > 1 else
+              f"{PROG}: error: 1 parameter problem:", file=sys.stderr)
+        for p in checked.problems:
+            print(f"  {p}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -190,7 +201,10 @@ def parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
 
     check = sub.add_parser("check", help="check a scenario without running it", description="Load a scenario "
-                           "and its models, build and check the connection graph, print the order.")
+                           "and its models, build and check the connection graph, print the order; then have the "
+                           "models judge every value (each problem listed with where it was set: exit 1) and "
+                           "initialise the system as a run would (their warnings, e.g. a start far from the "
+                           "reference).")
     _scenario_args(check)
     check.add_argument("--verbose", "-v", action="store_true", help="list every connection and where it comes from")
     check.set_defaults(func=_check)
