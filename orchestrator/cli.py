@@ -42,10 +42,6 @@ def _run(args) -> int:
         if str(result.folder) not in result.headline:  # a recording error names its file already
             print(f"  what was recorded is in {result.folder}", file=sys.stderr)
         return 1
-    if stop():
-        print(f"{PROG}: interrupted by {signal_name(stop.signum)} after the run completed, before its figures "
-              f"(the results are in {result.folder})", file=sys.stderr)
-        return exit_status(stop.signum)
     m = result.summary["metrics"]
     print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
     if result.summary.get("scores"):

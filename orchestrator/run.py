@@ -30,7 +30,7 @@ from .observers import FiniteGuard
 from .results import CSV_NAME, SUMMARY_NAME, CsvRecorder, RecordingError, environment, write_summary
 from .run_folder import remove_previous
 from .scoring import ErrorScores
-from .signals import Interrupted, name
+from .signals import Interrupted, StopRequest, name
 from .scenario import load_scenario
 from .structure import build_structure
 from .timebase import to_seconds
@@ -94,9 +94,10 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                  then=None, build: bool = True, verbose: bool = False) -> RunResult:
     """Run a scenario file; ScenarioError before anything runs, FolderLocked if another process
     writes the folder, else a RunResult. on_notice(text) hears of a stale lock taken over and of the
-    files of the run before replaced; stop() true ends the run at a step boundary; then(folder, claim)
-    runs after a completed run, still holding the folder, claim(name) listing a file it writes."""
-    began = clock.monotonic()
+    files of the run before replaced; stop (signals.StopRequest), set while the master steps, ends the
+    run at a step boundary; then(folder, claim) runs after a completed run, still holding the folder,
+    claim(name) listing a file it writes."""
+    began, stop = clock.monotonic(), stop if stop is not None else StopRequest()
     log = WarningLog(on_warning, verbose)
     with opened(path, assignments, backend, fmu_dir, build, on_notice) as (structure, host):
         sc = structure.scenario
@@ -122,7 +123,7 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
             scores = [ErrorScores(sc.metrics, sc.where())] if sc.metrics else []
             result = _execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(),
                               *scores, *observers], began, log, stop)
-            if then is not None and result.status == "ok" and not (stop is not None and stop()):
+            if then is not None and result.status == "ok":
                 then(folder, lambda name: _claim(folder, summary, name))
             return result
 
@@ -139,15 +140,16 @@ def _interruption(master: Master | None, signum: int | None) -> str:
 
 
 def _execute(structure, host, folder: Path, summary: dict, observers: list, began: float, log: WarningLog,
-             stop=None) -> RunResult:
+             stop: StopRequest) -> RunResult:
     slaves, master, status, error, signum = {}, None, "failed", None, None
     try:
         for inst in structure.instances:
             slaves[inst.name] = host.instantiate(inst.model, inst.name, inst.values)
         master = Master(structure, slaves, observers, [Overrides(structure.overrides)], log.take)
         master.initialize()
-        master.run(stop)
-        if stop is not None and stop():
+        with stop.deferred():
+            master.run(stop)
+        if stop():
             status, signum = "interrupted", stop.signum
             error = _interruption(master, signum)
         else:

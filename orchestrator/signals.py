@@ -1,12 +1,13 @@
 """The signals that end a command: SIGINT (Ctrl-C), SIGTERM (timeout, schedulers, container stops)
 and SIGHUP (a closed terminal), all handled alike.
 
-A run asks the master to stop at the next step boundary (`stop_requests`); other commands raise
-`Interrupted` where they are (`interrupts`), so their locks and temporary files are cleaned up on
-the way out. Either way the command exits with 128 + the signal's number, as a shell reports a
-process the signal ended. A signal ignored when the process started (nohup, a background job)
-stays ignored; handlers are installed in the main thread only (Python delivers signals there).
-A second signal while a run is stopping ends it the way the signal would have without us.
+While a run steps, a signal asks the master to stop at the next base step boundary (the request
+is `deferred`); anywhere else (loading, building, writing figures, other commands) it raises
+`Interrupted` where the program is, so that locks and temporary files are cleaned up on the way
+out, and so does a second signal while a run is stopping. Either way the command exits with 128 +
+the signal's number, as a shell reports a process the signal ended. A signal ignored when the
+process started (nohup, a background job) stays ignored; handlers are installed in the main
+thread only (Python delivers signals there).
 """
 from __future__ import annotations
 
@@ -34,13 +35,23 @@ def exit_status(signum: int) -> int:
 
 
 class StopRequest:
-    """Set by the first ending signal; the master polls it between base steps."""
+    """Set by an ending signal that comes while deferred; the master polls it between base steps."""
 
     def __init__(self):
         self.signum: int | None = None
+        self.deferring = False
 
     def __call__(self) -> bool:
         return self.signum is not None
+
+    @contextlib.contextmanager
+    def deferred(self):
+        """For the block, the first ending signal only sets the request."""
+        self.deferring = True
+        try:
+            yield self
+        finally:
+            self.deferring = False
 
 
 @contextlib.contextmanager
@@ -61,16 +72,14 @@ def _handling(handler):
 
 @contextlib.contextmanager
 def stop_requests():
-    """A StopRequest that the ending signals set, for the block."""
+    """For the block, the ending signals raise Interrupted, or, while the StopRequest yielded is
+    deferred, set it (once: a second one raises)."""
     request = StopRequest()
-    previous = {s: signal.getsignal(s) for s in ENDING}
 
     def handler(signum, frame):
-        if request.signum is None:
-            request.signum = signum
-            return
-        signal.signal(signum, previous[signum])  # asked twice: stop waiting for the step boundary
-        signal.raise_signal(signum)
+        if not request.deferring or request.signum is not None:
+            raise Interrupted(signum)
+        request.signum = signum
 
     with _handling(handler):
         yield request
@@ -79,8 +88,5 @@ def stop_requests():
 @contextlib.contextmanager
 def interrupts():
     """For the block, every ending signal raises Interrupted (as Ctrl-C raises KeyboardInterrupt)."""
-    def handler(signum, frame):
-        raise Interrupted(signum)
-
-    with _handling(handler):
+    with stop_requests():
         yield

@@ -209,6 +209,27 @@ def test_a_signal_at_a_random_time_ends_the_run_at_a_step_with_a_row_boundary_pr
     assert len({t for _, t in ended}) > 5, "the signals did not come at different times"
 
 
+def test_a_signal_defers_while_stepping_and_raises_anywhere_else():
+    """In this (main) thread: outside the stepping, SIGTERM raises Interrupted at once; while
+    deferred, the first one only sets the request and a second one raises."""
+    from orchestrator.signals import Interrupted, stop_requests
+
+    before = signal.getsignal(signal.SIGTERM)
+    with stop_requests() as stop:
+        with pytest.raises(Interrupted) as e:
+            os.kill(os.getpid(), signal.SIGTERM)
+            threading.Event().wait(5)
+        assert e.value.signum == signal.SIGTERM and not stop()
+        with stop.deferred():
+            os.kill(os.getpid(), signal.SIGTERM)
+            threading.Event().wait(0.01)
+            assert stop.signum == signal.SIGTERM
+            with pytest.raises(Interrupted):
+                os.kill(os.getpid(), signal.SIGHUP)
+                threading.Event().wait(5)
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
 def test_ctrl_c_is_handled_alike(tmp_path, clean):
     out = tmp_path / "c"
     child = cli_children.quadload(*run_argv(out, 1000.0), logs=tmp_path / "c")
@@ -439,9 +460,10 @@ def test_a_study_whose_worker_is_killed_mid_case_resumes_to_the_bytes_of_a_clean
     cases = tmp_path / "killed" / "study" / "sw" / "cases"
     while not list(cases.glob("*/case.json")) and killed.poll() is None:
         threading.Event().wait(0.01)
-    workers = [p for p in psutil.Process(killed.pid).children(recursive=True) if "spawn_main" in _cmdline(p)]
-    assert len(workers) == 1, workers
-    workers[0].send_signal(signal.SIGTERM)  # it is running the next case by now
+    workers = [p for p in psutil.Process(killed.pid).children() if "spawn_main" in _cmdline(p)]
+    assert workers, "no worker process"
+    for worker in workers:  # it is running the next case by now
+        worker.send_signal(signal.SIGTERM)
     assert killed.wait(120) == 1
     err = killed.stderr.read()
     finished = {p.parent.name: p.stat().st_mtime_ns for p in cases.glob("*/case.json")}
