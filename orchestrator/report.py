@@ -85,6 +85,23 @@ def _settings(s: dict) -> str:
     return "\n".join(out)
 
 
+def _paper_gains(scores: dict) -> str:
+    """For a run scored against the paper's nominal table: what the paper's own gains give as the
+    continuous-time loop they are for (components.control.paper_gains: stored figures, not rerun here)."""
+    from components.control import paper_gains as pg
+    reference = tuple(r.get("reference_mse") for r in scores["signals"])
+    if reference != pg.PAPER_MSE:
+        return ""
+    rows = [[r["label"], _number(r["mse"]), _number(c), _number(paper)]
+            for r, c, paper in zip(scores["signals"], pg.CONTINUOUS_MSE, pg.PAPER_MSE)]
+    gains = ", ".join(f"{k} = {v:g}" for k, v in pg.PAPER_GAINS.items())
+    return (f"<p>The paper's own gains ({_e(gains)}) as the continuous-time loop they are for (reduced model, "
+            "ideal thrust, the law in every RK4 stage at 2 ms, 40 s): stored figures, reproduced by "
+            f"<code>{_e(pg.COMMAND)}</code>; every sampled co-simulation of those gains diverges (docs/control.md).</p>"
+            + _table(["axis", "MSE, this run", "MSE, paper's gains, continuous-time loop", "MSE, paper"], rows,
+                     numeric={1, 2, 3}))
+
+
 def _scores(s: dict) -> str:
     scores = s.get("scores") or {}
     if not scores.get("signals"):
@@ -98,7 +115,7 @@ def _scores(s: dict) -> str:
         rows.append(row)
     head = ["axis", "signal", "MSE"] + (["reference MSE", "ratio"] if has_ref else []) + ["max |e|", "final"]
     note = f"<p>Reference: {_e(scores['reference'])}; {scores['samples']} samples.</p>" if scores.get("reference") else ""
-    return _table(head, rows, numeric=set(range(2, len(head)))) + note
+    return _table(head, rows, numeric=set(range(2, len(head)))) + note + _paper_gains(scores)
 
 
 def _figures(folder: Path, written: list[Path]) -> str:

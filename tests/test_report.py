@@ -5,6 +5,7 @@ import base64
 import json
 import re
 
+from components.control import paper_gains
 from orchestrator.report import FIGURES
 from orchestrator_fixtures import SCENARIOS
 from report_fixtures import cli, paper_animation, paper_report, paper_run  # noqa: F401
@@ -49,6 +50,14 @@ def test_report_scores_beside_the_papers_and_provenance_without_wall_times(paper
         assert float(values[1]) == paper                               # the paper's, beside it
         assert float(values[2]) == round(score["mse"] / paper, 2)
     assert "paper, Section VII (nominal)" in page
+    # beside them, the paper's own gains as the continuous-time loop (stored figures, with their command)
+    gains = re.findall(r'<tr><td>([xyz])</td><td class="num">([^<]*)</td><td class="num">([^<]*)</td>'
+                       r'<td class="num">([^<]*)</td></tr>', page)
+    assert [g[0] for g in gains] == ["x", "y", "z"]
+    for (label, this_run, continuous, paper), score, c, p in zip(gains, summary["scores"]["signals"],
+                                                                 paper_gains.CONTINUOUS_MSE, PAPER_MSE):
+        assert (float(this_run), float(continuous), float(paper)) == (float(f"{score['mse']:.4g}"), c, p)
+    assert "<code>python -m components.control.paper_gains</code>" in page
     assert summary["versions"]["git"]["commit"] in page
     for model, info in summary["models"].items():
         assert info["guid"] in page and model in page
@@ -117,3 +126,12 @@ def test_warnings_show_as_the_run_summarised_them_with_every_episode():
     assert "<li>instance &#x27;plant&#x27;: Plant: cable 3 in compression 2 times" in text
     assert "every episode (2)" in text and "(end of run)" in text and "-1.7 N" in text
     assert _warnings({"warnings": []}) == "<p>No warning.</p>"
+
+
+def test_the_paper_gains_table_is_for_the_papers_nominal_case_only():
+    from orchestrator.report import _paper_gains
+    rows = [{"label": a, "mse": 0.1, "reference_mse": r} for a, r in zip("xyz", (0.0398, 0.0804, 0.1048))]
+    assert _paper_gains({"signals": rows}) == ""          # the disturbed case: the stored figures are nominal
+    for row, r in zip(rows, PAPER_MSE):
+        row["reference_mse"] = r
+    assert "continuous-time loop" in _paper_gains({"signals": rows})
