@@ -146,9 +146,11 @@ def _release(folder: Path, me: Holder) -> None:
 
 
 @contextlib.contextmanager
-def folder_lock(folder: Path, what: str = "run", on_notice=None, create: bool = True):
+def folder_lock(folder: Path, what: str = "run", on_notice=None, create: bool = True, read_only: bool = False):
     """Hold `folder` for the block (created if missing and `create`); FolderLocked, before any file
-    is touched, if another live process holds it. on_notice(text) hears of a stale lock taken over."""
+    is touched, if another live process holds it. on_notice(text) hears of a stale lock taken over.
+    read_only: the caller writes nothing there, so a folder it may not write (no lock file possible)
+    is read as it is, unless a live process holds it; the block then gets None."""
     folder = Path(folder)
     if create:
         folder.mkdir(parents=True, exist_ok=True)
@@ -157,9 +159,15 @@ def folder_lock(folder: Path, what: str = "run", on_notice=None, create: bool = 
     try:
         me = _acquire(folder, what, on_notice)
     except OSError as e:
-        if e.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+        if e.errno not in (errno.EROFS, errno.EACCES, errno.EPERM):
+            raise
+        found = holder(folder)
+        if found is not None:
+            raise FolderLocked(f"{folder} is in use by {found.describe()}; nothing was written") from None
+        if not read_only:
             raise FolderLocked(f"{folder}: cannot write the lock file {folder / LOCK_NAME}: {e.strerror}") from None
-        raise
+        yield None
+        return
     try:
         yield me
     finally:

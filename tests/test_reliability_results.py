@@ -171,6 +171,31 @@ def test_the_lock_names_pid_host_and_start_and_is_gone_after(tmp_path):
     assert list((tmp_path / "f").iterdir()) == []
 
 
+def test_a_folder_that_cannot_hold_a_lock_file_is_refused_to_writers_and_read_by_readers(tmp_path, monkeypatch):
+    """A read-only folder (a mount, another user's): writers are refused in one line; a reader that
+    writes nothing there reads it, unless a live process holds it."""
+    import errno
+
+    from orchestrator import lock
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+
+    def refused(*_):
+        raise PermissionError(errno.EACCES, "Permission denied")
+
+    monkeypatch.setattr(lock, "_acquire", refused)
+    with pytest.raises(FolderLocked, match=f"{folder}: cannot write the lock file {folder / LOCK_NAME}: Permission"):
+        with folder_lock(folder):
+            pass
+    with folder_lock(folder, read_only=True) as held:
+        assert held is None
+    _lock_file(folder, pid=os.getppid(), pid_start=None)  # a live holder
+    with pytest.raises(FolderLocked, match=f"pid {os.getppid()}"):
+        with folder_lock(folder, read_only=True):
+            pass
+
+
 # -- ending signals ----------------------------------------------------------------------------
 def _started(folder, child) -> None:
     """Wait until the run has written its CSV header (it is stepping, or about to)."""
