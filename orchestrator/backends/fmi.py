@@ -39,8 +39,9 @@ class FmuBackend:
             return self.resolve(name)
         path = sc.fmu_files.get(name, sc.fmu_dir / f"{name}.fmu")
         if not path.is_file():
-            raise ScenarioError(sc.where(), key, f"no FMU for model '{name}': {path} does not exist. Build it "
-                                f"(python -m fmus.build --out DIR), then point fmu_dir, --fmus or [fmus].{name} at it")
+            raise ScenarioError(sc.where(), key, f"no FMU for model '{name}': {path} does not exist. quadload run "
+                                f"builds it into fmu_dir; or build it (python -m fmus.build --out DIR), then point "
+                                f"fmu_dir, --fmus or [fmus].{name} at it")
         return path
 
     def model(self, name: str, key: str) -> ModelInfo:
