@@ -128,7 +128,9 @@ def _plot(args) -> int:
         target = plot_target(results, args.out)
         if target.parent.resolve() == folder.resolve():
             claim(folder, target.name)
-        print(plot(results, target, args.variables, on_warning=warn_once))
+        own = (lambda name: claim(folder, name)) if target.parent.resolve() == folder.resolve() else None
+        for page in plot(results, target, args.variables, on_warning=warn_once, on_notice=_note, claim=own):
+            print(page)
         if not args.variables and results.is_dir():
             for f in paper_figures(results, lambda name: claim(folder, name), warn_once):
                 print(f)

@@ -116,6 +116,7 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                                  "base_step": to_seconds(sc.base_step),
                                  "record_interval": to_seconds(sc.record_interval)},
                        "start_values": {i.name: dict(i.values) for i in structure.instances},
+                       "units": {f"{i}.{v}": structure.instance(i).model[v].unit for i, v in structure.record},
                        "files": [SUMMARY_NAME, CSV_NAME]}
             write_summary(folder, summary)
             for w in structure.warnings:
