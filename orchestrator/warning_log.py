@@ -16,11 +16,12 @@ import re
 from dataclasses import dataclass, field
 
 MAX_KEPT = 100
+_NUMBER = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?|[-+]?inf|nan"   # as Python's float() writes them
 _FROM = re.compile(r"^instance '(?P<instance>[^']+)': (?P<text>.*)$", re.S)
-_BEGINS = re.compile(r"^(?P<model>[^:]+): (?P<subject>.+?) in (?P<condition>[^()]+?) \((?P<quantity>\w+) "
-                     r"(?P<value>\S+) (?P<unit>[^)\s]+)\) at t = (?P<t>\S+) s(?:; (?P<advice>.*))?$", re.S)
-_ENDS = re.compile(r"^(?P<model>[^:]+): (?P<subject>.+?) was in (?P<condition>.+?) from t = (?P<t0>\S+) s to "
-                   r"(?P<t1>\S+) s, worst (?P<quantity>\w+) (?P<value>\S+) (?P<unit>\S+)$", re.S)
+_BEGINS = re.compile(rf"^(?P<model>[^:]+): (?P<subject>.+?) in (?P<condition>[^()]+?) \((?P<quantity>\w+) "
+                     rf"(?P<value>{_NUMBER}) (?P<unit>[^)\s]+)\) at t = (?P<t>{_NUMBER}) s(?:; (?P<advice>.*))?$", re.S)
+_ENDS = re.compile(rf"^(?P<model>[^:]+): (?P<subject>.+?) was in (?P<condition>.+?) from t = (?P<t0>{_NUMBER}) s to "
+                   rf"(?P<t1>{_NUMBER}) s, worst (?P<quantity>\w+) (?P<value>{_NUMBER}) (?P<unit>\S+)$", re.S)
 
 
 @dataclass

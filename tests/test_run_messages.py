@@ -161,3 +161,12 @@ def test_every_episode_of_a_paper_run_is_the_recorded_tension_s(quadload, regist
     assert len(lines) == len({e["subject"] for e in episodes})  # one per cable
     worst = min(e["worst"] for e in episodes)
     assert any(f", worst tension {worst:g} N;" in line for line in lines) and worst < -50  # not the entry's -2.3 N
+
+
+def test_a_warning_only_shaped_like_an_episode_stays_a_warning():
+    shown = []
+    log = WarningLog(shown.append)
+    odd = "instance 'a': A: the valve in mode (setting fast s) at t = soon s"   # no numbers where they belong
+    log.take(odd)
+    log.finish()
+    assert shown == [odd] and log.summary() == {"warnings": [odd], "episodes": []}
