@@ -123,15 +123,15 @@ def _plot(args) -> int:
             said.add(text)
             _warn(text)
 
-    with folder_lock(folder, "plot", _note, create=False):
+    target = plot_target(results, args.out)
+    inside = target.parent.resolve() == folder.resolve()
+    figures = not args.variables and results.is_dir()
+    with folder_lock(folder, "plot", _note, create=False, read_only=not (inside or figures)):
         load_summary(folder, warn_once)
-        target = plot_target(results, args.out)
-        if target.parent.resolve() == folder.resolve():
-            claim(folder, target.name)
-        own = (lambda name: claim(folder, name)) if target.parent.resolve() == folder.resolve() else None
-        for page in plot(results, target, args.variables, on_warning=warn_once, on_notice=_note, claim=own):
+        for page in plot(results, target, args.variables, on_warning=warn_once, on_notice=_note,
+                         claim=(lambda name: claim(folder, name)) if inside else None):
             print(page)
-        if not args.variables and results.is_dir():
+        if figures:
             for f in paper_figures(results, lambda name: claim(folder, name), warn_once):
                 print(f)
     return 0
