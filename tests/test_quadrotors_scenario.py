@@ -3,12 +3,14 @@ models and instances a scenario gets for N, how settings reach the copies, what 
 the errors name file, key and range. Checked on the direct backend (no FMU files needed)."""
 from __future__ import annotations
 
+import tomllib
+
 import pytest
 
 from orchestrator.errors import ScenarioError
 from orchestrator.run import check_scenario
 from orchestrator.scenario import load_scenario
-from orchestrator_fixtures import SCENARIOS, scenario_file  # noqa: F401  (fixture)
+from orchestrator_fixtures import SCENARIOS, scenario_file, scenario_files  # noqa: F401  (fixture)
 
 PAPER = SCENARIOS / "paper_nominal.toml"
 RANGE = "must be a whole number from 3 to 8 (default 4)"
@@ -80,7 +82,8 @@ def test_a_copys_file_settings_are_named_by_its_declaration(scenario_file):
 
 
 @pytest.mark.parametrize("declaration, key, says", [
-    ("per_quadrotor = true\nindex = 2", "instances.att.index", "is given by per_quadrotor = true: copy j has index = j"),
+    ("per_quadrotor = true\nindex = 2", "instances.att.index",
+     "is given by per_quadrotor = true: copy j has index = j"),
     ("per_quadrotor = 1", "instances.att.per_quadrotor", "must be true or false, got 1"),
     ("per_quadrotor = true\n[instances.att2]\nmodel = \"AttitudeController\"", "instances.att",
      "per_quadrotor = true names its copies att1 .. att4, but [instances.att2] is declared too"),
@@ -100,7 +103,8 @@ def test_per_quadrotor_cannot_come_from_the_command_line():
 
 def test_per_quadrotor_false_is_one_ordinary_instance(scenario_file):
     path = scenario_file(PAPER.read_text().replace("per_quadrotor = true", "per_quadrotor = false\nindex = 1"))
-    with pytest.raises(ScenarioError, match=r"instances\.plant: inputs with no source and no start value: quad\[2\]\.f"):
+    unfed = r"instances\.plant: inputs with no source and no start value: quad\[2\]\.f"
+    with pytest.raises(ScenarioError, match=unfed):
         check_scenario(path, backend="direct")
     assert [i.name for i in load_scenario(path).instances] == ["ref", "plant", "ctrl", "att"]
 
@@ -122,3 +126,14 @@ def test_scenarios_with_their_own_attitude_instances_still_run_for_four(scenario
     mine, shipped = check_scenario(path, backend="direct"), check_scenario(PAPER, backend="direct")
     assert [(c.source, c.output, c.target, c.input) for c in mine.connections] == \
         [(c.source, c.output, c.target, c.input) for c in shipped.connections]
+
+
+def test_every_shipped_scenario_declares_its_attitude_controllers_once():
+    declared = {}
+    for path in scenario_files():
+        instances = tomllib.loads(path.read_text())["instances"]
+        att = [(name, t.get("per_quadrotor", False)) for name, t in instances.items()
+               if t["model"] == "AttitudeController"]
+        if att:
+            declared[path.name] = att
+    assert len(declared) >= 5 and all(att == [("att", True)] for att in declared.values()), declared
