@@ -35,7 +35,9 @@ class Interface:
 
     `feedthrough` says whether outputs depend directly on inputs at the same
     instant (controllers: yes; the plant: no). Importers read it from the
-    ModelStructure so they see no false algebraic loop.
+    ModelStructure so they see no false algebraic loop. `tracking` names the
+    outputs that are tracking errors (the load controller's e_x): a run whose
+    scenario has no [metrics] scores those it records.
     """
 
     model_name: str
@@ -44,6 +46,7 @@ class Interface:
     feedthrough: bool
     default_step: float = 1e-3
     default_stop: float = 10.0
+    tracking: tuple[str, ...] = ()
     _index: dict = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
@@ -52,6 +55,9 @@ class Interface:
         if dup:
             raise ValueError(f"{self.model_name}: duplicate variable names {sorted(dup)}")
         object.__setattr__(self, "_index", {v.name: v for v in self.variables})
+        bad = [n for n in self.tracking if n not in self._index or self._index[n].causality != "output"]
+        if bad:
+            raise ValueError(f"{self.model_name}: tracking errors {bad} are not outputs")
 
     def __getitem__(self, name: str) -> Variable:
         return self._index[name]

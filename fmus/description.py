@@ -17,6 +17,7 @@ CAUSALITIES = ("parameter", "input", "output")
 # not). Both flavours apply them at instantiation. A native copy also names its own GUID there (the
 # binary accepts its build's GUID or that one).
 START_VALUES = "start_values.json"
+VENDOR = "quadload"  # the VendorAnnotations tool whose TrackingErrors name the tracking errors
 COPY_GUID = "guid.txt"
 
 # SI base-unit exponents (FMI 2.0 BaseUnit, with its factor where the unit is not coherent) of every unit an
@@ -80,6 +81,11 @@ def model_description(iface, identifier: str, guid: str, log_categories: dict, t
         SubElement(cats, "Category", name=name, description=text)
     SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(iface.default_stop)),
                stepSize=repr(float(iface.default_step)))
+    if iface.tracking:  # the outputs a run scores when its scenario names none (orchestrator/scoring.py)
+        tool = SubElement(SubElement(root, "VendorAnnotations"), "Tool", name=VENDOR)
+        errors = SubElement(tool, "TrackingErrors")      # a Tool holds one element (the FMI 2.0 schema)
+        for name in iface.tracking:
+            SubElement(errors, "Variable", name=name)
 
     mv = SubElement(root, "ModelVariables")
     for vr, v in enumerate(iface.variables):

@@ -94,6 +94,9 @@ def source_files(name: str, root: Path = ROOT) -> dict[str, bytes]:
     for file in sorted(out):
         h.update(file.encode() + b"\0" + out[file] + b"\0")
     h.update(text.encode())
+    # the modelDescription too (without its GUID): units, descriptions and annotations, which the layout
+    # leaves out, and the writer's own changes make another FMU, so the cache and fmu_dir's check see them
+    h.update(ElementTree.tostring(_description(name, block, "", out)))
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"quadload-native:{name}:{h.hexdigest()}"))
     config = [f"#define QL_GUID \"{{{guid}}}\""] + [f"#define {d} 1" for d in defines]
     out["model_layout.h"] = text.replace("#define QL_MODEL_LAYOUT_H\n", "#define QL_MODEL_LAYOUT_H\n\n"
@@ -125,14 +128,18 @@ def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None)
     return dest
 
 
+def _description(name: str, block, guid: str, sources: dict):
+    """The modelDescription element of the native FMU `name` built from `sources`."""
+    c_files = tuple(sorted(f for f in sources if f.endswith(".c")))
+    return model_description(block.interface, name, guid, LOG_CATEGORIES, GENERATION_TOOL,
+                             needs_execution_tool=False, source_files=c_files)
+
+
 def fmu_entries(name: str, root: Path = ROOT) -> dict[str, bytes]:
     sources = source_files(name, root)
     with tempfile.TemporaryDirectory() as tmp:
         binary = compile_binary(name, sources, Path(tmp) / "fmu.so").read_bytes()
-    block = make_block(name)
-    c_files = tuple(sorted(f for f in sources if f.endswith(".c")))
-    md = model_description(block.interface, name, guid_of(sources), LOG_CATEGORIES,
-                           GENERATION_TOOL, needs_execution_tool=False, source_files=c_files)
+    md = _description(name, make_block(name), guid_of(sources), sources)
     ElementTree.indent(md, space="\t")
     entries = {"modelDescription.xml": b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(md) + b"\n",
                f"binaries/{platform_folder()}/{name}{library_suffix()}": binary}

@@ -30,6 +30,7 @@ class ModelInfo:
     variables: tuple[Var, ...]
     feedthrough: bool  # some output depends on an input at the same instant
     default_step: float | None = None
+    tracking: tuple[str, ...] = ()  # outputs the model declares tracking errors (scored without [metrics])
     _index: dict = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
@@ -78,7 +79,7 @@ def from_interface(iface) -> ModelInfo:
     return ModelInfo(iface.model_name, iface.description,
                      tuple(Var(v.name, v.causality, v.type, coerce(v.type, v.start, v.name), v.unit, v.description)
                            for v in iface.variables),
-                     bool(iface.feedthrough), float(iface.default_step))
+                     bool(iface.feedthrough), float(iface.default_step), tuple(iface.tracking))
 
 
 def _parse_start(type_: str, text: str | None):
@@ -108,5 +109,17 @@ def from_model_description(path: Path):
                       for o in md.outputs)
     step = md.defaultExperiment.stepSize if md.defaultExperiment else None
     info = ModelInfo(md.coSimulation.modelIdentifier, md.description or "", variables, feedthrough,
-                     float(step) if step else None)
+                     float(step) if step else None, _tracking(path))
     return info, md
+
+
+def _tracking(path: Path) -> tuple[str, ...]:
+    """The tracking errors the FMU declares: VendorAnnotations/Tool[@name='quadload']/TrackingErrors/Variable
+    (fmus/description.py)."""
+    import zipfile
+    from xml.etree import ElementTree
+
+    with zipfile.ZipFile(path) as z:
+        root = ElementTree.fromstring(z.read("modelDescription.xml"))
+    found = root.iterfind("VendorAnnotations/Tool[@name='quadload']/TrackingErrors/Variable")
+    return tuple(e.get("name") for e in found)

@@ -29,7 +29,7 @@ from .manipulators import Overrides
 from .observers import FiniteGuard
 from .results import CSV_NAME, SUMMARY_NAME, CsvRecorder, RecordingError, environment, write_summary
 from .run_folder import remove_previous
-from .scoring import ErrorScores
+from .scoring import ErrorScores, declared_metrics
 from .signals import Interrupted, StopRequest, name
 from .scenario import load_scenario
 from .structure import build_structure
@@ -121,7 +121,8 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
             write_summary(folder, summary)
             for w in structure.warnings:
                 log.take(w)
-            scores = [ErrorScores(sc.metrics, sc.where())] if sc.metrics else []
+            metrics = sc.metrics or declared_metrics(structure)
+            scores = [ErrorScores(metrics, sc.where())] if metrics else []
             result = _execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(),
                               *scores, *observers], began, log, stop)
             if then is not None and result.status == "ok":

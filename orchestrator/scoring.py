@@ -2,7 +2,9 @@
 
 The MSE is the mean of the squared samples over the whole run, t0 and the end included: the
 mean over a run's samples, which is how the paper reports its per-axis MSE. Declared in a
-scenario's [metrics] table; the orchestrator knows only that these are numbers to score.
+scenario's [metrics] table, or, without one, by the models: the outputs each declares tracking
+errors (its Interface's `tracking`, an FMU's VendorAnnotations), those of them the run records.
+The orchestrator knows only that these are numbers to score.
 """
 from __future__ import annotations
 
@@ -10,6 +12,16 @@ import math
 
 from .errors import ScenarioError
 from .observers import Observer
+
+
+def declared_metrics(structure) -> dict:
+    """A [metrics] table of the recorded outputs the models declare tracking errors ({} if none is recorded)."""
+    recorded = set(structure.record)
+    signals = [f"{inst.name}.{v}" for inst in structure.instances for v in inst.model.tracking
+               if (inst.name, v) in recorded]
+    if not signals:
+        return {}
+    return {"signals": signals, "labels": signals, "reference_mse": None, "reference": "", "transient": None}
 
 
 class ErrorScores(Observer):
@@ -64,11 +76,12 @@ def table(scores: dict) -> str:
     if not scores:
         return ""
     has_ref = any("reference_mse" in r for r in scores["signals"])
-    head = f"{'signal':<8} {'MSE':>10}" + (f" {'reference':>10} {'ratio':>6}" if has_ref else "") + \
+    w = max(8, *(len(r["label"]) for r in scores["signals"]))
+    head = f"{'signal':<{w}} {'MSE':>10}" + (f" {'reference':>10} {'ratio':>6}" if has_ref else "") + \
         f" {'max |e|':>9} {'final':>10}"
     lines = [head]
     for r in scores["signals"]:
-        line = f"{r['label']:<8} {r['mse']:>10.4g}"
+        line = f"{r['label']:<{w}} {r['mse']:>10.4g}"
         if has_ref:
             line += f" {r['reference_mse']:>10.4g} {r['ratio']:>6.2f}"
         line += f" {r['max_abs']:>9.4g} {r['final']:>10.3g}"

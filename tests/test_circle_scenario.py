@@ -10,8 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from components.control.load_block import LoadController
+from components.interface import vec
+from orchestrator.models import from_interface, from_model_description
 from orchestrator.run import run_scenario
-from orchestrator_fixtures import SCENARIOS
+from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401 (fixture)
 
 CIRCLE = SCENARIOS / "circle_disturbed.toml"
 F_D, M_L, M_Q, N, G, L = 2.0, 2.0, 0.755, 4, 9.81, 1.0      # the scenario's disturbance, the plant's defaults
@@ -47,6 +50,18 @@ def test_the_users_circle_runs_without_a_start_warning_and_tracks_to_the_derived
     bound = math.hypot(*derived_offset(**USER_GAINS)) + 1e-3
     worst = float(np.max(np.linalg.norm(e[t >= 5.0], axis=1)))
     assert worst < bound, (worst, bound)
+
+
+def test_a_scenario_without_metrics_scores_the_tracking_errors_the_load_controller_declares(circle, registered_fmus):  # noqa: F811
+    """No [metrics] in the scenario: the run scores ctrl.e_x, which the LoadController declares its tracking
+    error (its Interface, and the FMU's VendorAnnotations, so an FMU run finds it alike)."""
+    t, e = errors(circle)
+    scores = circle.summary["scores"]["signals"]
+    assert [s["signal"] for s in scores] == [f"ctrl.ctrl.e_x[{i}]" for i in (1, 2, 3)]
+    assert [s["max_abs"] for s in scores] == pytest.approx(np.max(np.abs(e), axis=0).tolist(), rel=1e-12)
+    assert [s["mse"] for s in scores] == pytest.approx(np.mean(e * e, axis=0).tolist(), rel=1e-9)
+    info, _ = from_model_description(registered_fmus / "LoadController.fmu")
+    assert info.tracking == from_interface(LoadController().interface).tracking == tuple(vec("ctrl.e_x"))
 
 
 def test_the_circle_with_the_tangent_heading_from_the_start_warns_at_initialisation_and_fails(tmp_path):

@@ -93,7 +93,8 @@ def load_interface(n: int = 4) -> Interface:
         outputs += variables(_names(name, shape, n), "output", [0.0] * (3 * n if shape == "n" else 3), unit, what)
     return Interface(model_name="LoadController",
                      description=f"Geometric load position/attitude controller (the paper's sec5) for {n} quadrotors.",
-                     variables=tuple(params + inputs + outputs), feedthrough=True, default_step=1e-3)
+                     variables=tuple(params + inputs + outputs), feedthrough=True, default_step=1e-3,
+                     tracking=tuple(vec("ctrl.e_x")))
 
 
 class LoadController(Block):
