@@ -11,6 +11,7 @@ from pathlib import Path
 from ..lock import folder_lock
 from ..run import opened
 from .fmu_copy import plan, write_copy
+from .jacobi_trial import jacobi_trial
 from .osp import osp_structure
 from .ssp import ssd_structure, write_ssp
 from .xmltext import xml_bytes
@@ -32,7 +33,7 @@ def _warnings(structure) -> list[str]:
     sc, out = structure.scenario, list(structure.warnings)
     if sc.coupling != "jacobi":
         out.append(f"the scenario couples {sc.coupling}; libcosim's fixed-step algorithm is Jacobi, so its "
-                   "results match `coupling = \"jacobi\"` (set it to compare)")
+                   f"results match `coupling = \"jacobi\"` (set it to compare): {jacobi_trial(structure)}")
     if sc.extrapolation != "hold":
         out.append(f"extrapolation = \"{sc.extrapolation}\" is not exported: libcosim holds inputs")
     if structure.overrides:
