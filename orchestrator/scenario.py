@@ -173,6 +173,10 @@ class _Table:
         return value
 
     def seconds(self, name: str, default=None, required: bool = False, positive: bool = True) -> int | None:
+        given = self.data.get(name)
+        if name in self.data and (isinstance(given, bool) or not isinstance(given, (int, float))):
+            shown = ("true" if given else "false") if isinstance(given, bool) else repr(given)
+            raise self.error(name, f"must be a number of seconds, got {shown}")
         value = self.get(name, (int, float), default, required)
         if value is None:
             return None
@@ -225,6 +229,7 @@ def _assign(data: dict, key: str, value, text: str, instances: dict, instance_se
     if head in instances and rest:
         instance_settings.setdefault(head, []).append((rest, value, text))
         return
+    _known_instance(key, text, instances)
     node = data
     parts = key.split(".")
     for p in parts[:-1]:
@@ -233,6 +238,22 @@ def _assign(data: dict, key: str, value, text: str, instances: dict, instance_se
             raise ScenarioError("--set", key, f"'{p}' is not a table")
     node[parts[-1]] = value
     keys.add(key)
+
+
+def _known_instance(key: str, text: str, instances: dict) -> None:
+    """A --set key whose first part is neither an instance nor a scenario key, or that sets
+    instances.NAME.KEY of an instance the scenario does not have (only `model` adds one): an error
+    suggesting the closest instance name."""
+    parts = key.split(".")
+    if parts[0] == "instances" and len(parts) > 2 and parts[1] not in instances and parts[2] != "model":
+        name = parts[1]
+    elif len(parts) > 1 and parts[0] not in TOP and parts[0] not in instances:
+        name = parts[0]
+    else:
+        return
+    close = difflib.get_close_matches(name, list(instances), n=1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    raise ScenarioError("--set", text, f"no instance '{name}'{hint}; instances: {', '.join(instances) or 'none'}")
 
 
 # ---------------------------------------------------------------------------------------------

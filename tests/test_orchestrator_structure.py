@@ -165,7 +165,7 @@ def test_patterns_capture_and_fill():
 
 @pytest.mark.parametrize("text, key, says", [
     ("stop_tim = 1.0", "stop_tim", "unknown key (did you mean stop_time?)"),
-    ('stop_time = "soon"', "stop_time", "must be seconds, got 'soon'"),
+    ('stop_time = "soon"', "stop_time", "must be a number of seconds, got 'soon'"),
     ("stop_time = -1.0", "stop_time", "must be > 0 s"),
     ('stop_time = 1.0\ncoupling = "parallel"', "coupling", "must be one of gauss-seidel, jacobi"),
     ("stop_time = 1.0\nstep = 0.3", "stop_time", "must be a whole number of steps of every instance"),
@@ -220,7 +220,7 @@ def test_command_line_settings(scenario_file):
     assert st.scenario.stop == 2 * 10**9 and st.scenario.record_interval == 2 * 10**7
     message = error_of(path, "gain.kk=3")
     assert message.startswith("--set: gain.kk=3: ToyGain has no variable 'kk'"), message
-    with pytest.raises(ScenarioError, match=r"^--set: stop_time: must be seconds"):
+    with pytest.raises(ScenarioError, match=r"^--set: stop_time: must be a number of seconds"):
         load_scenario(path, ["stop_time=soon"])
 
 

@@ -63,7 +63,7 @@ def test_scenario_values_that_look_like_code_are_only_values(tmp_path, scenario_
         [instances.x]
         model = "ToyIntegrator"
         """)
-    with pytest.raises(ScenarioError, match=r"stop_time: must be seconds, got \"__import__"):
+    with pytest.raises(ScenarioError, match=r"stop_time: must be a number of seconds, got \"__import__"):
         run_scenario(path, tmp_path / "out", (), "direct")
     path = scenario_file(f"""
         stop_time = 0.2
