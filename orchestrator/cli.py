@@ -169,7 +169,7 @@ def _info(args) -> int:
     from .info import describe
     if not Path(args.fmu).is_file():
         raise FileNotFoundError(f"no such FMU file: {args.fmu}")
-    print(describe(Path(args.fmu), args.causality or ("parameter", "input", "output")))
+    print(describe(Path(args.fmu), args.causality or ("parameter", "input", "output"), args.name or ()))
     return 0
 
 
@@ -184,8 +184,31 @@ def _scenario_args(p: argparse.ArgumentParser, backend: bool = True) -> None:
     p.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
 
 
+EXAMPLES = """examples:
+  quadload check scenarios/circle_disturbed.toml            connections, every value, the start
+  quadload run scenarios/paper_nominal.toml --out results/paper
+  quadload run scenarios/paper_nominal.toml --set ctrl.k_x=25 --set stop_time=10
+  quadload plot results/paper --variables 'plant.load.x[*]'
+  quadload info build/fmus/LoadController.fmu --name 'k_*' 'start_check*'
+  quadload export scenarios/multirate_default.toml --out export/multirate
+  quadload study scenarios/sweep_rates.toml --out study --quick
+
+each command has its own --help. Documentation: README.md and docs/ (orchestrator.md: scenario
+files and every key; control.md: the models and their gains; export.md; study.md)."""
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("quadload")
+    except PackageNotFoundError:  # run from a clone without installing it
+        return "unknown (not installed: pip install -e .)"
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0], epilog=EXAMPLES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"{PROG} {_version()}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a scenario", description="Run a scenario file; results go to one folder "
@@ -257,6 +280,8 @@ def parser() -> argparse.ArgumentParser:
                           "default experiment and variables.")
     info.add_argument("fmu", help=".fmu file")
     info.add_argument("--causality", nargs="+", choices=("parameter", "input", "output"), help="only these variables")
+    info.add_argument("--name", nargs="+", metavar="PATTERN", help="only variables whose name matches one of these "
+                      "('*' for any text), e.g. 'k_*' 'load.x[*]'")
     info.set_defaults(func=_info)
     return ap
 
