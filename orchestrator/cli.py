@@ -11,7 +11,7 @@ from pathlib import Path
 
 from components.errors import QuadloadError
 
-from .backends import BACKENDS
+from .backends import BACKENDS, RUNNERS
 from .signals import Interrupted, exit_status, interrupts, stop_requests
 from .signals import name as signal_name
 from .timebase import to_seconds
@@ -173,14 +173,16 @@ def _info(args) -> int:
     return 0
 
 
-def _scenario_args(p: argparse.ArgumentParser, backend: bool = True) -> None:
+def _scenario_args(p: argparse.ArgumentParser, backend: bool = True, runner: bool = False) -> None:
     p.add_argument("scenario", type=Path, help="scenario file (.toml)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override: INSTANCE.VARIABLE=V (parameter or input start value, e.g. plant.cable.k=1e5) "
                         "or a scenario key (stop_time=2, record.interval=0.01); repeatable")
     if backend:
-        p.add_argument("--backend", choices=BACKENDS, default="fmu",
-                       help="fmu: the FMUs through FMPy (default); direct: the same blocks in process, no FMI")
+        p.add_argument("--backend", choices=RUNNERS if runner else BACKENDS, default="fmu",
+                       help="fmu: the FMUs through FMPy and our master (default); direct: the same native models "
+                            "without FMU files" + ("; libcosim: the exported scenario in libcosim's C++ master "
+                                                   "(Jacobi coupling only)" if runner else ""))
     p.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
 
 
@@ -213,7 +215,7 @@ def parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a scenario", description="Run a scenario file; results go to one folder "
                          "(results.csv, summary.json). Exit status 0 only if the run completed.")
-    _scenario_args(run)
+    _scenario_args(run, runner=True)
     run.add_argument("--out", type=Path, help="results folder (default: results/<scenario name>)")
     run.add_argument("--quiet", action="store_true", help="no progress bar (it is shown only on a terminal anyway)")
     run.add_argument("--verbose", "-v", action="store_true", help="every warning as it comes; by default a "

@@ -18,6 +18,7 @@ import time as clock
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import libcosim_execution
 from .algorithm import Master
 from .backends import make_backend
 from .errors import SimulationError
@@ -101,6 +102,8 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
     log = WarningLog(on_warning, verbose)
     with opened(path, assignments, backend, fmu_dir, build, on_notice) as (structure, host):
         sc = structure.scenario
+        if backend == "libcosim":
+            libcosim_execution.check(structure)
         folder = Path(out) if out is not None else Path("results") / sc.path.stem
         with folder_lock(folder, "run", on_notice):
             replaced = remove_previous(folder, on_notice)
@@ -123,8 +126,9 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                 log.take(w)
             metrics = sc.metrics or declared_metrics(structure)
             scores = [ErrorScores(metrics, sc.where())] if metrics else []
-            result = _execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(),
-                              *scores, *observers], began, log, stop)
+            execute = _execute_in_libcosim if backend == "libcosim" else _execute
+            result = execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(),
+                             *scores, *observers], began, log, stop)
             if then is not None and result.status == "ok":
                 then(folder, lambda name: _claim(folder, summary, name))
             return result
@@ -177,17 +181,36 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
         summary.update(log.summary())
         for slave in reversed(list(slaves.values())):
             slave.close()
-        for obs in observers:
-            try:
-                obs.finish(status)
-            except RecordingError as e:  # the rows of a run that stopped could not all be written either
-                error = f"{error}; {e}" if error else str(e)
-        summary.update(status=status, error=error, wall_time=round(clock.monotonic() - began, 3), models=host.provenance(),
-                       metrics=_metrics(master, structure, observers[0]),
-                       scores=next((o.result() for o in observers if isinstance(o, ErrorScores)), {}))
-        try:
-            write_summary(folder, summary)
-        except OSError as e:
-            lost = f"{folder / SUMMARY_NAME} could not be written: {e}"
-            status, error = "failed", f"{error}; and {lost}" if error else lost
+        status, error = _close(folder, summary, observers, began, host, status, error,
+                               _metrics(master, structure, observers[0]))
     return RunResult(status, error, folder, summary, signum)
+
+
+def _close(folder: Path, summary: dict, observers: list, began: float, host, status: str, error, metrics=None):
+    """Finish the observers and write the final summary; (status, error) with what failed doing so."""
+    for obs in observers:
+        try:
+            obs.finish(status)
+        except RecordingError as e:  # the rows of a run that stopped could not all be written either
+            error = f"{error}; {e}" if error else str(e)
+    if metrics is not None:
+        summary["metrics"] = metrics
+    summary.update(status=status, error=error, wall_time=round(clock.monotonic() - began, 3), models=host.provenance(),
+                   scores=next((o.result() for o in observers if isinstance(o, ErrorScores)), {}))
+    try:
+        write_summary(folder, summary)
+    except OSError as e:
+        lost = f"{folder / SUMMARY_NAME} could not be written: {e}"
+        status, error = "failed", f"{error}; and {lost}" if error else lost
+    return status, error
+
+
+def _execute_in_libcosim(structure, host, folder: Path, summary: dict, observers: list, began: float,
+                         log: WarningLog, stop: StopRequest) -> RunResult:
+    """The run by libcosim's master (libcosim_execution.py): one call, so a stop request waits for its end."""
+    status, error, final = libcosim_execution.execute(structure, host, observers)
+    log.finish()
+    summary.update(log.summary())
+    status, error = _close(folder, summary, observers, began, host, status, error,
+                           {"final_time": final, "samples": observers[0].rows, "instances": {}})
+    return RunResult(status, error, folder, summary)

@@ -46,15 +46,19 @@ def export_scenario(path, out: Path, assignments=(), fmu_dir: Path | None = None
     """Write the export of a scenario file into `out`, holding its lock (orchestrator/lock.py);
     ScenarioError if the scenario cannot run, FolderLocked if another process writes the folder."""
     with opened(path, assignments, "fmu", fmu_dir) as (structure, host), folder_lock(out, "export", on_notice):
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        copies = plan(structure)
-        written = {}
-        for copy in {c.file: c for c in copies.values()}.values():
-            model = structure.instance(copy.instances[0]).model
-            written[copy.file] = write_copy(host.path(copy.model), out / copy.file, copy, model)
-        name = structure.scenario.path.stem
-        osp = out / OSP_NAME
-        osp.write_bytes(xml_bytes(osp_structure(structure, copies)))
-        ssp = write_ssp(out / f"{name}.ssp", xml_bytes(ssd_structure(structure, copies, name)), list(written.values()))
-        return Export(out, {i: written[c.file] for i, c in copies.items()}, osp, ssp, structure, _warnings(structure))
+        return write_export(structure, host, Path(out))
+
+
+def write_export(structure, host, out: Path) -> Export:
+    """The export of a checked structure whose FMU files `host` (an fmu backend) has loaded."""
+    out.mkdir(parents=True, exist_ok=True)
+    copies = plan(structure)
+    written = {}
+    for copy in {c.file: c for c in copies.values()}.values():
+        model = structure.instance(copy.instances[0]).model
+        written[copy.file] = write_copy(host.path(copy.model), out / copy.file, copy, model)
+    name = structure.scenario.path.stem
+    osp = out / OSP_NAME
+    osp.write_bytes(xml_bytes(osp_structure(structure, copies)))
+    ssp = write_ssp(out / f"{name}.ssp", xml_bytes(ssd_structure(structure, copies, name)), list(written.values()))
+    return Export(out, {i: written[c.file] for i, c in copies.items()}, osp, ssp, structure, _warnings(structure))
