@@ -27,7 +27,8 @@ def test_the_nan_mass_run_says_what_and_where_first(registered_fmus, tmp_path):
                         "--fmus", str(registered_fmus), "--out", str(tmp_path / "nan")],
                        cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 1
-    first, details, recorded = r.stderr.strip().splitlines()
+    notes = ("quadload: note: built ",)  # if the session's FMUs are older than the sources
+    first, details, recorded = [line for line in r.stderr.strip().splitlines() if not line.startswith(notes)]
     assert first == "quadload: run failed: plant.m_L = nan (set by --set): must be a finite number"
     assert not any(word in first for word in INTERNALS) and "Traceback" not in r.stderr
     assert details == ("  details: instance 'plant': fmi2ExitInitializationMode returned error at t = 0.0 s: "
