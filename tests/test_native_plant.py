@@ -77,9 +77,6 @@ class Fmu:
     def warnings(self) -> list[str]:
         return [text for status, text in self.inst.messages if status == 1]
 
-    def last_message(self) -> str:
-        return self.inst.messages[-1][1]
-
 
 def block(kernel="native", **prm) -> ElasticPlant:
     b = ElasticPlant(4)
@@ -184,10 +181,12 @@ def initialization_error(b) -> str:
 
 
 def fmu_failure(f: Fmu, call, status) -> str:
+    """The failure the call logged first (a failed set-up then logs every further parameter problem)."""
+    seen = len(f.inst.messages)
     with pytest.raises(FMICallException) as e:
         call()
     assert f"status {status}" in str(e.value)
-    return f.last_message().split(" failed: ", 1)[1]
+    return f.inst.messages[seen][1].split(" failed: ", 1)[1]
 
 
 @pytest.mark.parametrize("prm", BAD, ids=str)

@@ -223,8 +223,8 @@ def fmu_setup_error(inst, params: dict, inputs=hover) -> str:
     inst.set_values(inputs(0))
     with pytest.raises(Exception):
         inst.init(**params)
-    assert [s for s, _ in inst.messages] == [3]       # fmi2Error
-    return inst.messages[-1][1]
+    assert {s for s, _ in inst.messages} == {3}       # fmi2Error: the failure, then any further problem
+    return inst.messages[0][1]
 
 
 COLLINEAR = {f"attach[{j}].r[{i}]": (float(j) if i == 1 else 0.0) for j in range(1, 5) for i in range(1, 4)}
@@ -296,7 +296,9 @@ def test_validate_reports_every_problem_and_setup_the_first(fmu, open_fmu, tmp_p
     prefix = f"{NAME}.exit_initialization_mode failed: ParameterError: "
     alone = [block_setup_error({name: x}).removeprefix(prefix) for name, x in problems.items()]
     assert listed == alone + [str(len(problems))]
-    assert fmu_setup_error(open_fmu(fmu), problems) == block_setup_error(problems) == prefix + alone[0]
+    inst = open_fmu(fmu)
+    assert fmu_setup_error(inst, problems) == block_setup_error(problems) == prefix + alone[0]
+    assert [text for _, text in inst.messages] == [prefix + a for a in alone]   # the FMU logs them all
 
 
 def run_messages_block(params: dict, inputs, steps: int) -> list[str]:
