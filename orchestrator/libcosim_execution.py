@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 
 from .errors import ScenarioError, SimulationError
+from .results import RecordingError
 from .timebase import to_seconds
 
 OBSERVABLE = ("Real", "Integer")
@@ -69,6 +70,6 @@ def execute(structure, host, observers) -> tuple[str, str | None, float | None]:
             row = [column[k] for column in table]
             for obs in observers:
                 obs.sample(t, row)
-    except SimulationError as e:
+    except (SimulationError, RecordingError) as e:   # a non-finite value, or a disk that refuses the rows
         return "failed", str(e), times[k]
     return "ok", None, times[-1]
