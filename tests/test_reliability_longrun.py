@@ -127,7 +127,7 @@ sys.path[:0] = [{root!r}, {tests!r}]
 from test_reliability_longrun import Memory, hover
 mem = Memory(0.05)
 tracemalloc.start()
-r, wall = hover(Path({out!r}), "fmu", 2, 0.05, Path({fmus!r}), [mem])
+r, wall = hover(Path({out!r}), "fmu", {seconds}, 0.05, Path({fmus!r}), [mem])
 tracemalloc.stop()
 print(mem.growth(2), len(mem.samples))
 """
@@ -142,12 +142,18 @@ def test_python_allocations_do_not_grow_through_the_fmu(tmp_path, registered_fmu
     import subprocess
     import sys
     from conftest import ROOT
-    code = TRACED.format(root=str(ROOT), tests=str(ROOT / "tests"), out=str(tmp_path), fmus=str(registered_fmus))
+    # long enough that the CSV writer's buffer (rows go out every 0.5 s of wall time) fills and empties
+    # several times past the warm-up: the native run covers 2 s of simulated time in well under 0.5 s
+    seconds = 8
+    steps = round(0.75 * seconds / 1e-3)    # measured from a quarter of the run on, at the 1 ms step
+    code = TRACED.format(root=str(ROOT), tests=str(ROOT / "tests"), out=str(tmp_path), fmus=str(registered_fmus),
+                         seconds=seconds)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
     growth, samples = map(int, r.stdout.split()[-2:])
-    report("hover 2 s fmu, tracemalloc", {"traced growth over 1500 steps, B": growth, "B per step": growth / 1500})
-    assert growth < 1500 * 10, growth  # measured: a few kB, which come and go with the CSV writer's buffer
+    report(f"hover {seconds} s fmu, tracemalloc", {f"traced growth over {steps} steps, B": growth,
+                                                   "B per step": growth / steps})
+    assert growth < steps * 10, growth  # measured: a few kB, which come and go with the CSV writer's buffer
 
 
 # -- slow: run by hand ------------------------------------------------------------------------------
