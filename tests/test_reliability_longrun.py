@@ -124,13 +124,38 @@ TRACED = """
 import sys, tracemalloc
 from pathlib import Path
 sys.path[:0] = [{root!r}, {tests!r}]
-from test_reliability_longrun import Memory, hover
-mem = Memory(0.05)
+from test_reliability_longrun import Snapshots, hover
+snaps = Snapshots(0.25)
 tracemalloc.start()
-r, wall = hover(Path({out!r}), "fmu", {seconds}, 0.05, Path({fmus!r}), [mem])
+r, wall = hover(Path({out!r}), "fmu", {seconds}, 0.05, Path({fmus!r}), [snaps])
 tracemalloc.stop()
-print(mem.growth(2), len(mem.samples))
+print(snaps.growth(), snaps.samples)
 """
+
+
+class Snapshots(Observer):
+    """tracemalloc snapshots at `after` of the run (past the warm-up) and at its end. Their difference
+    leaves out what the CSV writer holds: its rows wait in memory for a write every 0.5 s of wall
+    time, a bounded buffer whose size depends on the machine's speed, not a growth."""
+
+    def __init__(self, after: float):
+        self.after = after
+
+    def start(self, columns, types, start_time, stop_time):
+        self.at, self.samples, self.first = start_time + self.after * (stop_time - start_time), 0, None
+
+    def sample(self, time, row):
+        self.samples += 1
+        if self.first is None and time >= self.at:
+            self.first = tracemalloc.take_snapshot()
+
+    def finish(self, status):
+        self.last = tracemalloc.take_snapshot()
+
+    def growth(self) -> int:
+        writer = [tracemalloc.Filter(False, "*/orchestrator/results.py")]
+        return sum(s.size_diff for s in self.last.filter_traces(writer).compare_to(
+            self.first.filter_traces(writer), "filename"))
 
 
 @pytest.mark.slow
@@ -142,8 +167,6 @@ def test_python_allocations_do_not_grow_through_the_fmu(tmp_path, registered_fmu
     import subprocess
     import sys
     from conftest import ROOT
-    # long enough that the CSV writer's buffer (rows go out every 0.5 s of wall time) fills and empties
-    # several times past the warm-up: the native run covers 2 s of simulated time in well under 0.5 s
     seconds = 8
     steps = round(0.75 * seconds / 1e-3)    # measured from a quarter of the run on, at the 1 ms step
     code = TRACED.format(root=str(ROOT), tests=str(ROOT / "tests"), out=str(tmp_path), fmus=str(registered_fmus),
@@ -153,7 +176,7 @@ def test_python_allocations_do_not_grow_through_the_fmu(tmp_path, registered_fmu
     growth, samples = map(int, r.stdout.split()[-2:])
     report(f"hover {seconds} s fmu, tracemalloc", {f"traced growth over {steps} steps, B": growth,
                                                    "B per step": growth / steps})
-    assert growth < steps * 10, growth  # measured: a few kB, which come and go with the CSV writer's buffer
+    assert growth < steps * 10, growth  # measured: a few kB
 
 
 # -- slow: run by hand ------------------------------------------------------------------------------
