@@ -39,12 +39,14 @@ class RecordingError(QuadloadError, RuntimeError):
 
 class CsvRecorder(Observer):
     """Appends whole rows only: rows gather in memory and go out in one write at least every
-    `flush_seconds` of wall time and at the end, so the file grows row by row. If a write fails, the
-    file is cut back to its last whole row and RecordingError says so."""
+    `flush_seconds` of wall time, whenever `most_bytes` of them wait, and at the end, so the file grows
+    row by row. The byte bound keeps the buffer (and the memory one write takes) small whatever the
+    machine's speed. If a write fails, the file is cut back to its last whole row and RecordingError
+    says so."""
 
-    def __init__(self, path: Path, flush_seconds: float = 0.5, most_rows: int = 4096):
-        self.path, self.flush_seconds, self.most_rows = Path(path), flush_seconds, most_rows
-        self.rows, self.bytes, self._fd, self._pending = 0, 0, None, []
+    def __init__(self, path: Path, flush_seconds: float = 0.5, most_bytes: int = 64 * 1024):
+        self.path, self.flush_seconds, self.most_bytes = Path(path), flush_seconds, most_bytes
+        self.rows, self.bytes, self._fd, self._pending, self._waiting = 0, 0, None, [], 0
 
     def start(self, columns, types, start_time, stop_time):
         formats = [FORMAT[t] for t in types]
@@ -58,8 +60,10 @@ class CsvRecorder(Observer):
         self._flushed = clock.monotonic()
 
     def sample(self, time, row):
-        self._pending.append(",".join([repr(time), *self._cells(row)]) + "\n")
-        if len(self._pending) >= self.most_rows or clock.monotonic() - self._flushed > self.flush_seconds:
+        line = ",".join([repr(time), *self._cells(row)]) + "\n"
+        self._pending.append(line)
+        self._waiting += len(line)
+        if self._waiting >= self.most_bytes or clock.monotonic() - self._flushed > self.flush_seconds:
             self.flush()
 
     def flush(self) -> None:
@@ -67,7 +71,7 @@ class CsvRecorder(Observer):
         if self._fd is None or not self._pending:
             return
         data, rows = "".join(self._pending).encode("utf-8"), len(self._pending)
-        self._pending = []
+        self._pending, self._waiting = [], 0
         self._write(data, rows)
         self._flushed = clock.monotonic()
 
