@@ -610,22 +610,22 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Instance *c = comp;
     (void)noSetFMUStatePriorToCurrentPoint;
+    /* t and h are formatted only for a message: formatting costs about what a controller's step does */
     char *rt = c->repr[0], *rh = c->repr[1];
-    ql_repr(t, rt);
-    ql_repr(h, rh);
     if (c->f.mode == MODE_TERMINATED)
-        return say(c, fmi2Error, "%s: do_step(t=%s, h=%s) after fmi2Terminate", MODEL_IDENTIFIER, rt, rh);
+        return say(c, fmi2Error, "%s: do_step(t=%s, h=%s) after fmi2Terminate", MODEL_IDENTIFIER,
+                   ql_repr(t, rt), ql_repr(h, rh));
     if (c->f.mode != MODE_STEP) return not_now(c, "fmi2DoStep");
     if (c->f.failed)
         return say(c, fmi2Discard, "%s: do_step after a failed step; restore a state or reset first", MODEL_IDENTIFIER);
     if (!(h > 0.0 && isfinite(h) && isfinite(t)))
         return say(c, fmi2Error, "%s: do_step(t=%s, h=%s) needs a finite time and a finite step size > 0",
-                   MODEL_IDENTIFIER, rt, rh);
+                   MODEL_IDENTIFIER, ql_repr(t, rt), ql_repr(h, rh));
     QlStatus s = model_step(&c->m, t, h);
     if (s != QL_OK) {
         /* the step is rejected, whatever failed in it: the instance stays usable from a saved state */
         char where[2 * QL_REPR_MAX + 32];
-        snprintf(where, sizeof where, "do_step(t=%s, h=%s)", rt, rh);
+        snprintf(where, sizeof where, "do_step(t=%s, h=%s)", ql_repr(t, rt), ql_repr(h, rh));
         c->f.failed = 1;
         return failed(c, where, QL_DISCARD);
     }
