@@ -19,16 +19,23 @@ inputs it was last given (held over its step, as FMI holds them).
 Warnings the instances report (fmi2Warning log messages, or a block's warn()) are taken after
 initialisation and after every step and passed to `on_warning` as they come, as "instance 'NAME':
 text" (orchestrator/warning_log.py keeps them).
+run() hands the base steps to the C loop of stepper.py when it can take the runs (FMU instances,
+Real values, no manipulator): the same algorithm, the same bytes; this module's step() is the
+reference it is tested against.
 """
 from __future__ import annotations
 
 import math
 import time as clock
 
+from . import stepper
 from .errors import SimulationError
 from .picking import finite_check, picker
 from .structure import SystemStructure
 from .timebase import to_seconds
+
+
+COMPILED = True  # the default of Master(compiled=...)
 
 
 class _Run:
@@ -68,10 +75,12 @@ class _Run:
         # a NaN or Inf never crosses a connection
         k = self._bad_output(values) if self._bad_output is not None else None
         if k is not None:
-            raise SimulationError(self.name, f"output {self.out_names[k]} is {values[k]!r}",
-                                  f"it feeds {self.feeding[k]}")
+            raise self.not_finite(k, values[k])
         self.before, self.before_at = self.outputs, self.outputs_at
         self.outputs, self.outputs_at = values, m
+
+    def not_finite(self, slot: int, value) -> SimulationError:
+        return SimulationError(self.name, f"output {self.out_names[slot]} is {value!r}", f"it feeds {self.feeding[slot]}")
 
 
 class _Feed:
@@ -99,8 +108,12 @@ class _Feed:
 
 
 class Master:
-    def __init__(self, structure: SystemStructure, slaves: dict, observers=(), manipulators=(), on_warning=None):
+    def __init__(self, structure: SystemStructure, slaves: dict, observers=(), manipulators=(), on_warning=None,
+                 compiled: bool | None = None):
+        """compiled: step in C (stepper.py) where it can; False: always in Python; None: COMPILED."""
         sc = structure.scenario
+        self.compiled = COMPILED if compiled is None else compiled
+        self._stepper = None
         self.on_warning = on_warning
         self.structure, self.observers = structure, list(observers)
         self.base, self.start = sc.base_step, sc.start
@@ -160,6 +173,7 @@ class Master:
             slot = (run.out_names if kind == "output" else run.in_names).index(var)
             self.columns.append(f"{inst}.{var}")
             cells_at.append((run, kind == "output", slot))
+        self.cells = cells_at  # column k: (run, from its outputs?, slot)
         # a row is one pick per (instance, outputs or inputs), then one reordering into column order
         groups: dict[tuple, list] = {}
         for col, (run, out, slot) in enumerate(cells_at):
@@ -256,7 +270,11 @@ class Master:
 
     def run(self, stop=None) -> None:
         """Step to the end, or, given `stop`, until stop() is true between two base steps."""
-        if stop is None:
+        if self.compiled and self._stepper is None and stepper.takes(self):
+            self._stepper = stepper.Stepper(self)
+        if self._stepper is not None:
+            self._stepper.run(stop)
+        elif stop is None:
             while self.m < self.total:
                 self.step()
         else:
@@ -279,7 +297,10 @@ class Master:
         picked = []
         for run, out, pick in self._row_groups:
             picked += pick(run.inputs if not out else run.outputs if run.outputs_at <= m else run.before)
-        row = list(self._row_order(picked))
+        self.sample(m, list(self._row_order(picked)))
+
+    def sample(self, m: int, row: list) -> None:
+        """Hand the record row of base step m to the observers."""
         t = self.seconds(m)
         for obs in self.observers:
             obs.sample(t, row)

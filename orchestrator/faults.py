@@ -7,7 +7,8 @@ had returned that status, to test what the master does then (tests/test_reliabil
     python -m orchestrator.faults --fault plant.fmi2DoStep:3=error run scenarios/plant_hover.toml ...
 
 Nothing in the orchestrator knows of this module: for the duration of the `with` it replaces
-methods of FMPy's FMU2Slave, the class the backend drives. The nth call of that method by that
+methods of FMPy's FMU2Slave, the class the backend drives, and has the master step in Python
+(its C loop, orchestrator/stepper.py, calls the FMUs past FMPy). The nth call of that method by that
 instance (counted from 1, over the whole run) does not reach the FMU and raises FMICallException
 with the status, which is what FMPy raises when an FMU returns it; fmi2Instantiate fails as FMPy
 reports an FMU that returns NULL. The FMU logs nothing for an injected failure. fmi2FreeInstance
@@ -88,6 +89,9 @@ class inject:
         return FMU2Slave, CALLS[call]
 
     def __enter__(self) -> "inject":
+        from . import algorithm
+        # the master's C loop calls the FMUs past FMPy: step in Python, where the faults are
+        self._compiled, algorithm.COMPILED = algorithm.COMPILED, False
         for call in {f.call for f in self.faults}:
             cls, method = self._target(call)
             self._saved[(cls, method)] = cls.__dict__.get(method)
@@ -101,6 +105,8 @@ class inject:
             else:
                 setattr(cls, method, original)
         self._saved.clear()
+        from . import algorithm
+        algorithm.COMPILED = self._compiled
 
     def _due(self, instance: str, call: str) -> Fault | None:
         key = (instance, call)

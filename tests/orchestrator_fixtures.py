@@ -59,10 +59,16 @@ def scenario_file(tmp_path):
 
 
 class FmiCalls:
-    """Counts FMU2Slave instantiate / freeInstance / doStep calls (monkeypatched on the class)."""
+    """Counts FMU2Slave instantiate / freeInstance / doStep calls (monkeypatched on the class).
+
+    While spied, the master steps in Python: its C loop calls the FMUs past fmpy, and
+    tests/test_stepper.py holds that loop to the Python steps byte for byte."""
 
     def __init__(self, monkeypatch):
         from fmpy.fmi2 import FMU2Slave
+
+        import orchestrator.algorithm
+        monkeypatch.setattr(orchestrator.algorithm, "COMPILED", False)
         self.instantiated, self.freed, self.steps = [], [], []
         for name, log in (("instantiate", self.instantiated), ("freeInstance", self.freed)):
             original = getattr(FMU2Slave, name)

@@ -12,6 +12,7 @@ import shutil
 import tempfile
 import weakref
 from collections import deque
+import ctypes
 from ctypes import byref
 from pathlib import Path
 
@@ -85,6 +86,9 @@ class FmuSlave:
     # fmpy's native logger proxy keeps ONE Python logger, the one of the latest instance it was given,
     # and passes every instance's messages to it with the instance name: route them by that name.
     _live: "weakref.WeakValueDictionary[str, FmuSlave]" = weakref.WeakValueDictionary()
+    # serial of the latest message any instance logged: messages are numbered by it, and the C
+    # stepper watches it to hand warnings over as they come
+    heard = ctypes.c_long(0)
 
     def __init__(self, model: ModelInfo, md, unzipdir: str, name: str):
         from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -93,7 +97,6 @@ class FmuSlave:
         self.model, self.name = model, name
         self.messages: deque[tuple[int, int, str]] = deque(maxlen=100)  # (serial, status, text)
         self._warnings: list[str] = []  # fmi2Warning messages not yet taken by warnings()
-        self._serial = 0
         self._state = "new"  # -> loaded -> instantiated -> initialized; "broken" after error/fatal
         self._fmu = self._call("loading the FMU library", FMU2Slave, guid=md.guid, unzipDirectory=unzipdir,
                                modelIdentifier=model.name, instanceName=name)
@@ -117,9 +120,10 @@ class FmuSlave:
         FmuSlave._live.get(name, self)._receive(status, message)
 
     def _receive(self, status, message):
-        self._serial += 1
+        serial = FmuSlave.heard.value + 1
+        FmuSlave.heard.value = serial
         text = message.decode("utf-8", "replace")
-        self.messages.append((self._serial, status, text))
+        self.messages.append((serial, status, text))
         if status == WARNING and len(self._warnings) < 1000:  # bounded if nobody drains them
             self._warnings.append(text)
 
@@ -130,18 +134,28 @@ class FmuSlave:
 
     def _call(self, what: str, fn, *args, **kwargs):
         from fmpy.fmi1 import FMICallException
-        mark = self._serial
+        mark = FmuSlave.heard.value
         try:
             return fn(*args, **kwargs)
         except FMICallException as e:
-            if e.status >= ERROR:
-                self._state = "broken"
-            label = STATUS[e.status] if 0 <= e.status < len(STATUS) else f"illegal status {e.status}"
-            raise SimulationError(self.name, f"{what} returned {label}", self._said_since(mark)) from None
+            raise self.failure(what, e.status, mark) from None
         except Exception as e:  # e.g. fmpy's for a NULL instance: the FMU may have said why
             said = self._said_since(mark)
             raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}"
                                   + (f"; {said}" if said else "")) from None
+
+    def failure(self, what: str, status: int, mark: int) -> SimulationError:
+        """The error of call `what` that returned `status`, with what the FMU logged after serial `mark`."""
+        if status >= ERROR:
+            self._state = "broken"
+        label = STATUS[status] if 0 <= status < len(STATUS) else f"illegal status {status}"
+        return SimulationError(self.name, f"{what} returned {label}", self._said_since(mark))
+
+    def functions(self) -> tuple[int, int, int, int]:
+        """The instance and its fmi2SetReal, fmi2GetReal and fmi2DoStep, as addresses (orchestrator/stepper.py)."""
+        dll = self._fmu.dll
+        return (self._fmu.component,) + tuple(ctypes.cast(getattr(dll, f), ctypes.c_void_p).value
+                                              for f in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"))
 
     def _said_since(self, mark: int) -> str:
         return "; ".join(" ".join(text.split()) for serial, _, text in self.messages if serial > mark)

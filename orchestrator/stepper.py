@@ -1,0 +1,224 @@
+"""The master's base steps in C (stepper.c) for runs it can take: the same algorithm, planned once.
+
+Taken when every instance is an FMU instance (backends/fmi.py, which gives the C functions and the
+component), every value exchanged or recorded is Real and no manipulator acts; otherwise the
+master steps in Python (algorithm.py), which stays the reference: both give the same bytes
+(tests/test_stepper.py). The master's state moves into the plan's buffers when stepping starts
+and back when it ends, so the two can take turns within one run.
+
+The structures below mirror stepper.c's field by field.
+"""
+from __future__ import annotations
+
+import ctypes as C
+from pathlib import Path
+
+from .errors import SimulationError
+
+SOURCE = Path(__file__).with_name("stepper.c")
+BOUND, ROWS, HEARD, CALL, NOT_FINITE = range(5)
+CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
+CAPACITY = 64        # rows per return to Python
+MOST_STEPS = 4096    # base steps per return, so a stop request is seen soon
+NONE_AT = -1         # a time label that is not yet set (None in algorithm.py)
+
+_double_p, _int_p, _ll = C.POINTER(C.c_double), C.POINTER(C.c_int), C.c_longlong
+
+
+class RunC(C.Structure):
+    _fields_ = [("c", C.c_void_p), ("set_real", C.c_void_p), ("get_real", C.c_void_p), ("do_step", C.c_void_p),
+                ("n", _ll), ("h", C.c_double), ("n_in", C.c_int), ("n_out", C.c_int),
+                ("in_vr", C.POINTER(C.c_uint)), ("out_vr", C.POINTER(C.c_uint)),
+                ("base", _double_p), ("inputs", _double_p),
+                ("outputs", _double_p), ("before", _double_p), ("spare", _double_p),
+                ("outputs_at", _ll), ("before_at", _ll), ("n_guard", C.c_int), ("guard", _int_p),
+                ("first_feed", C.c_int), ("n_feeds", C.c_int), ("steps", _ll), ("wall", C.c_double)]
+
+
+class FeedC(C.Structure):
+    _fields_ = [("source", C.c_int), ("n_pairs", C.c_int), ("out_slot", _int_p), ("in_slot", _int_p),
+                ("period", _ll), ("linear", C.POINTER(C.c_ubyte)), ("cur", _double_p), ("prev", _double_p),
+                ("cur_at", _ll), ("prev_at", _ll), ("has_cur", C.c_int), ("has_prev", C.c_int)]
+
+
+class PlanC(C.Structure):
+    _fields_ = [("n_runs", C.c_int), ("runs", C.POINTER(RunC)), ("feeds", C.POINTER(FeedC)),
+                ("gauss_seidel", C.c_int), ("start", _ll), ("base", _ll), ("total", _ll), ("record_every", _ll),
+                ("n_cols", C.c_int), ("col_run", _int_p), ("col_output", _int_p), ("col_slot", _int_p),
+                ("capacity", C.c_int), ("rows", _double_p), ("row_m", C.POINTER(_ll)),
+                ("heard", C.POINTER(C.c_long))]
+
+
+class EventC(C.Structure):
+    _fields_ = [("kind", C.c_int), ("run", C.c_int), ("call", C.c_int), ("status", C.c_int), ("slot", C.c_int),
+                ("mark", C.c_long), ("m", _ll), ("at", _ll), ("rows", C.c_int)]
+
+
+_library = None
+
+
+def library():
+    """stepper.c compiled once into the build cache (fmus/native_build.py), with ql_steps typed."""
+    global _library
+    if _library is None:
+        from fmus.native_build import cached_library
+        path = cached_library("stepper", {SOURCE.name: SOURCE.read_bytes()}, [SOURCE.name])
+        lib = C.CDLL(str(path))
+        lib.ql_steps.argtypes = [C.POINTER(PlanC), C.POINTER(_ll), _ll, C.POINTER(EventC)]
+        lib.ql_steps.restype = C.c_int
+        _library = lib
+    return _library
+
+
+def takes(master) -> bool:
+    """Whether this C loop can step the master's runs (else the master steps in Python)."""
+    for run in master.order:
+        if run.adjust or not hasattr(run.slave, "functions"):
+            return False
+        model = run.slave.model
+        if any(model[v].type != "Real" for v in run.in_names + run.out_names):
+            return False
+    return True
+
+
+def _doubles(values, n: int):
+    return (C.c_double * max(n, 1))(*[float("nan") if v is None else v for v in values])
+
+
+def _ints(values):
+    return (C.c_int * max(len(values), 1))(*values)
+
+
+def _put(pointer, values) -> None:
+    for k, v in enumerate(values):
+        pointer[k] = float("nan") if v is None else v
+
+
+def _at(label) -> int:
+    return NONE_AT if label is None else label
+
+
+def _label(at: int):
+    return None if at == NONE_AT else at
+
+
+class Stepper:
+    """The plan of one master: its runs, feeds and record columns as C structures and buffers."""
+
+    def __init__(self, master):
+        self.master, self.lib = master, library()
+        self.keep = []   # every buffer the structures point into
+        runs, feeds = master.order, [f for run in master.order for f in run.feeds]
+        self.plan = p = PlanC()
+        self.runs = (RunC * len(runs))()
+        self.feeds = (FeedC * max(len(feeds), 1))()
+        index = {run.name: i for i, run in enumerate(runs)}
+        first = 0
+        for i, run in enumerate(runs):
+            self._plan_run(self.runs[i], run, first)
+            for j, feed in enumerate(run.feeds):
+                self._plan_feed(self.feeds[first + j], feed, index[feed.source.name])
+            first += len(run.feeds)
+        cells = master.cells
+        p.n_runs, p.runs, p.feeds = len(runs), self.runs, self.feeds
+        p.gauss_seidel = int(master.gauss_seidel)
+        p.start, p.base, p.total, p.record_every = master.start, master.base, master.total, master.record_every
+        p.n_cols = len(cells)
+        p.col_run = self._keep(_ints([index[run.name] for run, _, _ in cells]))
+        p.col_output = self._keep(_ints([int(out) for _, out, _ in cells]))
+        p.col_slot = self._keep(_ints([slot for _, _, slot in cells]))
+        p.capacity = CAPACITY
+        p.rows = self._keep((C.c_double * (CAPACITY * max(len(cells), 1)))())
+        p.row_m = self._keep((_ll * CAPACITY)())
+        from .backends.fmi import FmuSlave
+        p.heard = C.pointer(FmuSlave.heard)
+        self.event, self.m = EventC(), _ll(0)
+
+    def _keep(self, array):
+        self.keep.append(array)
+        return array
+
+    def _plan_run(self, r: RunC, run, first_feed: int) -> None:
+        c, set_real, get_real, do_step = run.slave.functions()
+        r.c, r.set_real, r.get_real, r.do_step = c, set_real, get_real, do_step
+        model = run.slave.model
+        r.n, r.h, r.n_in, r.n_out = run.n, run.h, len(run.in_names), len(run.out_names)
+        r.in_vr = self._keep((C.c_uint * max(r.n_in, 1))(*[model[v].vr for v in run.in_names]))
+        r.out_vr = self._keep((C.c_uint * max(r.n_out, 1))(*[model[v].vr for v in run.out_names]))
+        r.base = self._keep(_doubles(run.base, r.n_in))
+        r.inputs = self._keep((C.c_double * max(r.n_in, 1))())
+        for name in ("outputs", "before", "spare"):
+            setattr(r, name, self._keep((C.c_double * max(r.n_out, 1))()))
+        r.n_guard, r.guard = len(run.guarded), self._keep(_ints(run.guarded))
+        r.first_feed, r.n_feeds = first_feed, len(run.feeds)
+
+    def _plan_feed(self, f: FeedC, feed, source: int) -> None:
+        f.source, f.n_pairs, f.period = source, len(feed.pairs), feed.period
+        f.out_slot = self._keep(_ints([o for o, _ in feed.pairs]))
+        f.in_slot = self._keep(_ints([i for _, i in feed.pairs]))
+        f.linear = self._keep((C.c_ubyte * len(feed.pairs))(*feed.extrapolate)) if feed.extrapolate else None
+        f.cur = self._keep((C.c_double * max(len(feed.pairs), 1))())
+        f.prev = self._keep((C.c_double * max(len(feed.pairs), 1))())
+
+    # -- the master's state in and out ----------------------------------------------------------
+    def load(self) -> None:
+        for r, run in zip(self.runs, self.master.order):
+            _put(r.inputs, run.inputs)
+            _put(r.outputs, run.outputs)
+            _put(r.before, run.before)
+            r.outputs_at, r.before_at = _at(run.outputs_at), _at(run.before_at)
+            r.steps, r.wall = run.steps, run.wall
+        for f, feed in zip(self.feeds, self._all_feeds()):
+            f.has_cur, f.has_prev = feed.cur is not None, feed.prev is not None
+            _put(f.cur, feed.cur or ())
+            _put(f.prev, feed.prev or ())
+            f.cur_at, f.prev_at = _at(feed.cur_at), _at(feed.prev_at)
+        self.m.value = self.master.m
+
+    def store(self) -> None:
+        """The plan's state back into the master's runs and feeds."""
+        for r, run in zip(self.runs, self.master.order):
+            run.inputs = r.inputs[:r.n_in]
+            if r.before_at != NONE_AT:  # else it still is the initial one, which C held as NaN
+                run.before = r.before[:r.n_out]
+            run.outputs = r.outputs[:r.n_out]
+            run.outputs_at, run.before_at = _label(r.outputs_at), _label(r.before_at)
+            run.steps, run.wall = r.steps, r.wall
+        for f, feed in zip(self.feeds, self._all_feeds()):
+            feed.cur = tuple(f.cur[:f.n_pairs]) if f.has_cur else None
+            feed.prev = tuple(f.prev[:f.n_pairs]) if f.has_prev else None
+            feed.cur_at, feed.prev_at = _label(f.cur_at), _label(f.prev_at)
+        self.master.m = self.m.value
+
+    def _all_feeds(self):
+        return [f for run in self.master.order for f in run.feeds]
+
+    # -- stepping -------------------------------------------------------------------------------
+    def run(self, stop=None) -> None:
+        """The master's run(stop): to the end, or until stop() between two returns of the C loop."""
+        master, ev = self.master, self.event
+        self.load()
+        try:
+            while self.m.value < master.total and (stop is None or not stop()):
+                bound = min(master.total, self.m.value + MOST_STEPS)
+                kind = self.lib.ql_steps(C.byref(self.plan), C.byref(self.m), bound, C.byref(ev))
+                self._returned(kind, ev)
+        finally:
+            self.store()
+
+    def _returned(self, kind: int, ev: EventC) -> None:
+        master, rows, n = self.master, self.plan.rows, self.plan.n_cols
+        last = ev.m if kind == HEARD else None  # the row of the step that logged comes after its warnings
+        for k in range(ev.rows):
+            if self.plan.row_m[k] != last:
+                master.sample(self.plan.row_m[k], rows[k * n:(k + 1) * n])
+        if kind in (HEARD, CALL, NOT_FINITE):
+            master.collect_warnings(*master.order)
+        if kind == HEARD and ev.rows and self.plan.row_m[ev.rows - 1] == last:
+            master.sample(last, rows[(ev.rows - 1) * n:ev.rows * n])
+        if kind == CALL:
+            run = master.order[ev.run]
+            raise run.slave.failure(CALLS[ev.call], ev.status, ev.mark).at(master.seconds(ev.at))
+        if kind == NOT_FINITE:
+            r, run = self.runs[ev.run], master.order[ev.run]
+            raise run.not_finite(ev.slot, r.spare[ev.slot]).at(master.seconds(ev.at))
