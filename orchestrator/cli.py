@@ -43,7 +43,7 @@ def _run(args) -> int:
             print(f"  what was recorded is in {result.folder}", file=sys.stderr)
         return 1
     m = result.summary["metrics"]
-    print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.summary['wall_time']} s")
+    print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.timings['wall']:.3f} s")
     if result.summary.get("scores"):
         from .scoring import table
         print(table(result.summary["scores"]))

@@ -13,9 +13,8 @@ first removes the files of the run before (run_folder.py), then writes its own. 
 from __future__ import annotations
 
 import contextlib
-import datetime
 import time as clock
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import libcosim_execution
@@ -45,6 +44,9 @@ class RunResult:
     folder: Path
     summary: dict
     signal: int | None = None  # the signal that interrupted it
+    # wall seconds of the whole call and of each instance's steps: for benchmarks, never in the
+    # results folder, whose files are the same bytes for the same inputs
+    timings: dict = field(default_factory=dict)
 
     @property
     def csv(self) -> Path:
@@ -61,8 +63,13 @@ def _metrics(master: Master | None, structure, recorder: CsvRecorder) -> dict:
         return {"final_time": None, "samples": recorder.rows, "instances": {}}
     return {"final_time": master.seconds(master.m), "base_steps": master.m, "samples": recorder.rows,
             "instances": {r.name: {"model": structure.instance(r.name).model.name, "step": to_seconds(r.n * master.base),
-                                   "steps": r.steps, "step_wall_time": round(r.wall, 6)}
+                                   "steps": r.steps}
                           for r in master.runs.values()}}
+
+
+def _timings(began: float, master: Master | None) -> dict:
+    steps = {r.name: r.wall for r in master.runs.values()} if master is not None else {}
+    return {"wall": clock.monotonic() - began, "steps": steps}
 
 
 @contextlib.contextmanager
@@ -111,8 +118,7 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                 on_notice(f"{folder}: replaced the files of the run before: {', '.join(replaced)}")
             summary = {"scenario": str(sc.path), "description": sc.description, "set": list(assignments),
                        "backend": backend, "coupling": sc.coupling, "extrapolation": sc.extrapolation,
-                       "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                       "status": "running", "error": None, "wall_time": None, "versions": environment(),
+                       "status": "running", "error": None, "versions": environment(),
                        "warnings": list(structure.warnings), "order": list(structure.order),
                        "connections": [f"{c.source}.{c.output} -> {c.target}.{c.input}" for c in structure.connections],
                        "times": {"start": to_seconds(sc.start), "stop": to_seconds(sc.stop),
@@ -181,12 +187,11 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
         summary.update(log.summary())
         for slave in reversed(list(slaves.values())):
             slave.close()
-        status, error = _close(folder, summary, observers, began, host, status, error,
-                               _metrics(master, structure, observers[0]))
-    return RunResult(status, error, folder, summary, signum)
+        status, error = _close(folder, summary, observers, host, status, error, _metrics(master, structure, observers[0]))
+    return RunResult(status, error, folder, summary, signum, _timings(began, master))
 
 
-def _close(folder: Path, summary: dict, observers: list, began: float, host, status: str, error, metrics=None):
+def _close(folder: Path, summary: dict, observers: list, host, status: str, error, metrics=None):
     """Finish the observers and write the final summary; (status, error) with what failed doing so."""
     for obs in observers:
         try:
@@ -195,7 +200,7 @@ def _close(folder: Path, summary: dict, observers: list, began: float, host, sta
             error = f"{error}; {e}" if error else str(e)
     if metrics is not None:
         summary["metrics"] = metrics
-    summary.update(status=status, error=error, wall_time=round(clock.monotonic() - began, 3), models=host.provenance(),
+    summary.update(status=status, error=error, models=host.provenance(),
                    scores=next((o.result() for o in observers if isinstance(o, ErrorScores)), {}))
     try:
         write_summary(folder, summary)
@@ -211,6 +216,6 @@ def _execute_in_libcosim(structure, host, folder: Path, summary: dict, observers
     status, error, final = libcosim_execution.execute(structure, host, observers)
     log.finish()
     summary.update(log.summary())
-    status, error = _close(folder, summary, observers, began, host, status, error,
+    status, error = _close(folder, summary, observers, host, status, error,
                            {"final_time": final, "samples": observers[0].rows, "instances": {}})
-    return RunResult(status, error, folder, summary)
+    return RunResult(status, error, folder, summary, timings=_timings(began, None))

@@ -53,7 +53,8 @@ def test_results_are_readable_and_described(tmp_path, registered_fmus):
     assert set(summary["versions"]) >= {"python", "numpy", "fmpy", "pythonfmu", "git"}
     assert summary["metrics"]["instances"]["plant"] == {**summary["metrics"]["instances"]["plant"],
                                                         "model": "Plant", "step": 0.001, "steps": 100}
-    assert summary["set"] == ["stop_time=0.1"] and summary["wall_time"] > 0
+    assert summary["set"] == ["stop_time=0.1"] and r.timings["wall"] > 0 and r.timings["steps"]["plant"] > 0
+    assert not {"wall_time", "started"} & set(summary)   # same inputs, same bytes
 
 
 @pytest.mark.parametrize("backend", ["fmu", "direct"])

@@ -5,6 +5,7 @@ tests/test_orchestrator_run.py::test_fmu_and_direct_backends_write_the_same_byte
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -32,3 +33,6 @@ def test_fresh_processes_with_other_hash_seeds_write_the_same_bytes(tmp_path, re
                            env={**os.environ, "PYTHONHASHSEED": seed})
         assert r.returncode == 0, r.stderr
         assert hashlib.sha256((out / "results.csv").read_bytes()).hexdigest() == expected, (backend, seed)
+        if backend == "fmu":  # the summary too (but the figures the command adds): no clock, address or set order
+            here, there = (json.loads((f / "summary.json").read_text()) for f in (reference.folder, out))
+            assert {**there, "files": here["files"]} == here

@@ -64,7 +64,7 @@ def test_report_scores_beside_the_papers_and_provenance_without_wall_times(paper
     for key in ("numpy", "fmpy", "python"):
         assert summary["versions"][key] in page
     text = FIGURE.sub("", page)   # base64 may spell anything
-    assert summary["started"] not in text and "wall" not in text.lower()
+    assert "wall" not in text.lower()
     assert "init.load.x[1] = 1.5" in page and "stop_time=5.0" in page     # the settings
 
 
