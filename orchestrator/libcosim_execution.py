@@ -58,7 +58,8 @@ def execute(structure, host, observers) -> tuple[str, str | None, float | None]:
     with tempfile.TemporaryDirectory(prefix="quadload_libcosim_") as tmp:
         exported = write_export(structure, host, Path(tmp))
         try:
-            result = run(exported.osp, names, stop, to_seconds(sc.record_interval), start)
+            result = run(exported.osp, names, stop, to_seconds(sc.record_interval), start,
+                         steps=(sc.stop - sc.start) // sc.base_step)
         except RuntimeError as e:
             return "failed", f"libcosim: {e}", None
     for obs in observers:

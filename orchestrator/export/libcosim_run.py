@@ -33,32 +33,35 @@ def _execution(config: Path):
     return CosimExecution.from_osp_config_file(str(config))
 
 
-def _samples(observer, index: int, ref: int, integer: bool) -> tuple[np.ndarray, np.ndarray]:
-    """(times in ns, values) of every sample of one variable. libcosimpy's own reader drops the
+def _samples(observer, index: int, ref: int, integer: bool, chunk: int = CHUNK) -> tuple[np.ndarray, np.ndarray]:
+    """(times in ns, values) of every sample of one variable, `chunk` per call (each call searches
+    the buffer from its start: one call for all is fastest). libcosimpy's own reader drops the
     last sample whenever the one at step 0 is included, so call libcosimc directly."""
     from libcosimpy._internal import libcosimc, wrap_function
     from libcosimpy.CosimObserver import CosimObserver
 
     ctype = c_int if integer else c_double
     get = wrap_function(lib=libcosimc(), funcname=f"cosim_observer_slave_get_{'integer' if integer else 'real'}_samples",
-                        argtypes=[POINTER(CosimObserver), c_int, c_uint32, c_int64, c_size_t, ctype * CHUNK,
-                                  c_int64 * CHUNK, c_int64 * CHUNK], restype=c_int64)
+                        argtypes=[POINTER(CosimObserver), c_int, c_uint32, c_int64, c_size_t, ctype * chunk,
+                                  c_int64 * chunk, c_int64 * chunk], restype=c_int64)
     times, values, start = [], [], 0
+    v, steps, t = (ctype * chunk)(), (c_int64 * chunk)(), (c_int64 * chunk)()
     while True:
-        v, steps, t = (ctype * CHUNK)(), (c_int64 * CHUNK)(), (c_int64 * CHUNK)()
-        n = get(observer.ptr(), index, ref, start, CHUNK, v, steps, t)
+        n = get(observer.ptr(), index, ref, start, chunk, v, steps, t)
         if n < 0:
             raise RuntimeError(f"libcosim: cannot read samples of variable {ref} of simulator {index}")
-        times += t[:n]
-        values += v[:n]
-        if n < CHUNK:
-            return np.array(times, dtype=np.int64), np.array(values, dtype=int if integer else float)
+        times.append(np.ctypeslib.as_array(t)[:n].copy())
+        values.append(np.ctypeslib.as_array(v)[:n].astype(int if integer else float))
+        if n < chunk:
+            return np.concatenate(times), np.concatenate(values)
         start = steps[n - 1] + 1
 
 
-def run(config, variables, stop: float, interval: float, start: float = 0.0) -> dict[str, np.ndarray]:
+def run(config, variables, stop: float, interval: float, start: float = 0.0, steps: int | None = None) -> dict[str, np.ndarray]:
     """Run `config` (OspSystemStructure.xml, its folder, or a .ssp) from `start` to `stop` seconds,
-    observing `variables` ("instance.variable"); arrays sampled every `interval` s and at stop."""
+    observing `variables` ("instance.variable"); arrays sampled every `interval` s and at stop.
+    steps: the most steps an instance takes, so the observer keeps every sample (libcosim's own
+    buffer keeps the latest 10000 per variable and drops the older ones)."""
     from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     from libcosimpy.CosimObserver import CosimObserver
 
@@ -68,7 +71,7 @@ def run(config, variables, stop: float, interval: float, start: float = 0.0) -> 
     for name, i in index.items():
         for v in execution.slave_variables(i):
             described[f"{name}.{v.name.decode()}"] = (i, v.reference, CosimVariableType(v.type), v.causality)
-    observer = CosimObserver.create_time_series()
+    observer = CosimObserver.create_time_series(steps + 1 if steps is not None else None)
     execution.add_observer(observer)
     watched = []
     for name in variables:
@@ -88,7 +91,10 @@ def run(config, variables, stop: float, interval: float, start: float = 0.0) -> 
     rows = np.unique(np.append(np.arange(t0, t1, dt, dtype=np.int64), t1))
     out = {"time": rows / 1e9}
     for name, i, ref, integer, is_input in watched:
-        times, values = _samples(observer, i, ref, integer)
+        times, values = _samples(observer, i, ref, integer, max(CHUNK, (steps or 0) + 2))
+        if len(times) == 0 or times[0] > t0:
+            raise RuntimeError(f"libcosim: the samples of {name} from t = {start} s are no longer in its observer's "
+                               f"buffer; give run() the number of steps")
         # outputs: latest sample at or before t; inputs: the sample that ends the step covering t
         k = np.searchsorted(times, rows, side="left") if is_input else np.searchsorted(times, rows, side="right") - 1
         out[name] = values[np.clip(k, 0, len(values) - 1)]
