@@ -1,17 +1,15 @@
-"""Whole-run benchmarks of issue 7, every ratio measured in this one run, every figure a median of repeats.
+"""Whole-run benchmarks, every ratio measured in this one run, every figure a median of repeats.
 
     .venv/bin/python -m bench.run            # 5 repeats, 4 s of simulated time per run (~10 min)
     .venv/bin/python -m bench.run --quick    # 3 repeats, 1 s per run (~3 min)
-    .venv/bin/python -m bench.run --only realtime fmi ...   # some sections only
+    .venv/bin/python -m bench.run --only runtime kernels ...   # some sections only
 
 Writes bench/results/<section>.json and the "Whole runs" section of docs/benchmarks.md (the "Plant
 alone" section is bench/plant_bench.py's). Sections:
-  full       the target as the issue states it: paper_nominal's own 40 s, wall time per backend
-  realtime   real-time factor (simulated s per wall s) of paper_nominal and multirate_default
-  kernels    the native (compiled C) kernels against the numpy reference implementations, same run
-  fmi        FMI overhead: the same runs with backend `fmu` over backend `direct`
-  floor      the FMI calls' own cost per step (slope of wall against simulated time, fmu - direct) and
-             the real-time factor it leaves to any FMU run of paper_nominal
+  runtime    paper_nominal and multirate_default, their own 40 s, each run a whole process: real-time
+             factor on the direct, fmu and libcosim backends, fmu over direct, and each against the
+             floor (the models' own fmi2DoStep time in the same runs)
+  kernels    the native (compiled C) models against the numpy reference implementations, same run
   master     our master over libcosim (libcosimpy) on the same FMUs, rates and coupling (Jacobi)
   stiffness  wall time at plant cable.eps = 0.001 over cable.eps = 0.1
   size       paper_nominal with --set quadrotors=N, N = 3 .. 8, both backends: wall time per step
@@ -21,8 +19,8 @@ alone" section is bench/plant_bench.py's). Sections:
   native     native (C) FMUs against the python flavour (pythonfmu), both built here: Plant.fmu in FMPy
              per 2 ms step and its fmi2Instantiate; paper_nominal's own 40 s through the native FMUs
              (real-time factor) and on the direct backend
-Runs are shortened with --set stop_time=... (the scenarios' own 40 s would take minutes per run);
-wall time is that of the whole run_scenario call (instantiation, initialisation, stepping, CSV).
+Runs other than runtime's are shortened with --set stop_time=...; their wall time is that of the
+whole run_scenario call (instantiation, initialisation, stepping, CSV).
 Runs compared in one ratio are interleaved (a, b, a, b, ...) so slow phases of a shared machine hit both.
 """
 from __future__ import annotations
@@ -52,9 +50,9 @@ RESULTS = ROOT / "bench" / "results"
 DOC = ROOT / "docs" / "benchmarks.md"
 SECTION = "## Whole runs"
 SIZES = tuple(QUADROTORS)
-SECTIONS = ("full", "realtime", "kernels", "fmi", "floor", "master", "stiffness", "size", "sweep", "profile",
-            "native")
-TARGETS = {"rtf": 10.0, "fmi": 1.15, "master": 1.10, "stiffness": 2.0, "size_exponent": 1.0, "efficiency": 0.85}
+SECTIONS = ("runtime", "kernels", "master", "stiffness", "size", "sweep", "profile", "native")
+TARGETS = {"rtf": {"direct": 25.0, "fmu": 20.0, "libcosim": 25.0}, "fmi": 1.15, "master": 1.10, "stiffness": 2.0,
+           "size_exponent": 1.0, "efficiency": 0.85}
 
 
 # -- measuring ----------------------------------------------------------------------------------
@@ -69,7 +67,7 @@ def run_once(scenario, sets, backend, fmu_dir, tmp: Path) -> dict:
         raise RuntimeError(f"{scenario} {sets} ({backend}) failed: {r.error}")
     metrics = r.summary["metrics"]
     return {"wall": wall, "final_time": metrics["final_time"], "base_steps": metrics["base_steps"],
-            "step_wall": {k: v["step_wall_time"] for k, v in metrics["instances"].items()}}
+            "step_wall": r.timings["steps"]}
 
 
 def interleaved(cases: dict, repeats: int) -> dict:
@@ -87,34 +85,48 @@ def interleaved(cases: dict, repeats: int) -> dict:
 
 
 # -- sections -----------------------------------------------------------------------------------
-def realtime_and_fmi(args, tmp) -> dict:
-    """The sections realtime and fmi: the same runs measure both."""
-    sets = [f"stop_time={args.sim_time}"]
-    cases = {}
-    for name in ("paper_nominal", "multirate_default"):
-        for backend in ("fmu", "direct"):
-            cases[(name, backend)] = (lambda n=name, b=backend: run_once(SCENARIOS / f"{n}.toml", sets, b, args.fmus, tmp))
-    res = interleaved(cases, args.repeats)
+RUNTIME_CASES = (  # (scenario, --set items, backends): libcosim's master is Jacobi only
+    ("paper_nominal", [], ("direct", "fmu")),
+    ("multirate_default", [], ("direct", "fmu")),
+    ("multirate_default", ["coupling=jacobi"], ("direct", "fmu", "libcosim")),
+)
+
+
+def whole_process(scenario: Path, sets: list[str], backend: str) -> dict:
+    """One `python -m bench.whole_run` process: its wall time from start to exit, the simulated time it
+    reached, and its floor: the seconds the models spent inside fmi2DoStep (timed by the master's C loop)."""
+    cmd = [sys.executable, "-m", "bench.whole_run", str(scenario), backend, *sets]
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    lines = r.stdout.strip().splitlines()
+    if r.returncode or not lines:
+        raise RuntimeError(f"{scenario.name} {sets} ({backend}) failed: {lines[-1] if lines else r.stderr[-2000:]}")
+    out = json.loads(lines[-1])
+    return {"wall": wall, "final_time": out["final_time"], "floor": sum(out["timings"]["steps"].values()) or None}
+
+
+def runtime(args, tmp) -> dict:
+    """The scenarios' own 40 s, each run a whole process with the FMUs already built: real-time factor
+    per backend, fmu over direct, and each against the floor measured in the same runs."""
     rows = []
-    for (name, backend), r in res.items():
-        rows.append({"scenario": name, "backend": backend, "sim_time_s": args.sim_time, "wall_s": r["median"],
-                     "rtf": args.sim_time / r["median"], "walls": r["walls"], "step_wall_last": r["last"]["step_wall"]})
-    realtime = {"sim_time_s": args.sim_time, "repeats": args.repeats, "rows": rows, "target_rtf": TARGETS["rtf"]}
-    fmi = {"rows": [{"scenario": name, "fmu_s": res[(name, "fmu")]["median"], "direct_s": res[(name, "direct")]["median"],
-                     "ratio": res[(name, "fmu")]["median"] / res[(name, "direct")]["median"]}
-                    for name in ("paper_nominal", "multirate_default")], "target": TARGETS["fmi"]}
-    return {"realtime": realtime, "fmi": fmi}
-
-
-def full(args, tmp) -> dict:
-    """paper_nominal as it is (40 s simulated), both backends: the target is 40 s in at most 4 s."""
-    repeats = max(1, args.repeats // 2)
-    cases = {b: (lambda b=b: run_once(SCENARIOS / "paper_nominal.toml", [], b, args.fmus, tmp)) for b in ("fmu", "direct")}
-    res = interleaved(cases, repeats)
-    return {"scenario": "paper_nominal", "repeats": repeats, "target_rtf": TARGETS["rtf"],
-            "rows": [{"backend": b, "sim_time_s": r["last"]["final_time"], "wall_s": r["median"],
-                      "rtf": r["last"]["final_time"] / r["median"], "walls": r["walls"],
-                      "step_wall_last": r["last"]["step_wall"]} for b, r in res.items()]}
+    for name, sets, backends in RUNTIME_CASES:
+        path = SCENARIOS / f"{name}.toml"
+        for b in backends:  # builds what is missing, and warms the caches: untimed
+            whole_process(path, sets + ["stop_time=0.1"], b)
+        res = interleaved({b: (lambda b=b: whole_process(path, sets, b)) for b in backends}, args.repeats)
+        floors = [f for r in res.values() for f in [r["last"]["floor"]] if f]
+        floor_s = statistics.median(floors)   # the same steps whatever the backend
+        sim = res["direct"]["last"]["final_time"]
+        for b, r in res.items():
+            rows.append({"scenario": name, "set": sets, "backend": b, "sim_time_s": sim, "wall_s": r["median"],
+                         "walls": r["walls"], "rtf": sim / r["median"], "floor_s": floor_s,
+                         "of_floor": floor_s / r["median"], "target_rtf": TARGETS["rtf"][b]})
+    pairs = {}
+    for r in rows:
+        pairs.setdefault((r["scenario"], tuple(r["set"])), {})[r["backend"]] = r["wall_s"]
+    fmi = [{"scenario": k[0], "set": list(k[1]), "ratio": v["fmu"] / v["direct"]} for k, v in pairs.items()]
+    return {"repeats": args.repeats, "rows": rows, "fmi": fmi, "target_fmi": TARGETS["fmi"]}
 
 
 def numpy_kernels(scenario: Path) -> list[str]:
@@ -141,21 +153,6 @@ def kernels(args, tmp) -> dict:
                      "native_s": res["native"]["median"], "numpy_s": res["numpy"]["median"],
                      "speedup": res["numpy"]["median"] / res["native"]["median"], "step_wall_last": steps})
     return {"sim_time_s": args.sim_time, "repeats": args.repeats, "rows": rows}
-
-
-def floor(args, tmp) -> dict:
-    """The FMI calls' own cost per communication step: the slope of wall time against simulated time,
-    fmu minus direct (paper_nominal, 2 ms), so start-up drops out; it bounds the real-time factor of
-    any FMU run of the scenario, however cheap the components."""
-    short, long_ = max(0.5, args.sim_time / 4), args.sim_time
-    cases = {(b, t): (lambda b=b, t=t: run_once(SCENARIOS / "paper_nominal.toml", [f"stop_time={t}"], b, args.fmus, tmp))
-             for b in ("fmu", "direct") for t in (short, long_)}
-    res = interleaved(cases, args.repeats)
-    step, steps = 0.002, round((long_ - short) / 0.002)
-    per = {b: (res[(b, long_)]["median"] - res[(b, short)]["median"]) / steps for b in ("fmu", "direct")}
-    fmi = per["fmu"] - per["direct"]
-    return {"scenario": "paper_nominal", "step_s": step, "sim_times_s": [short, long_], "repeats": args.repeats,
-            "per_step_s": per, "fmi_per_step_s": fmi, "rtf_bound": step / fmi if fmi > 0 else None}
 
 
 def master(args, tmp) -> dict:
@@ -437,7 +434,7 @@ def native(args, tmp) -> dict:
                         "again_rounds_ms": {f: warm[f]["walls"] for f in FLAVOURS}},
         "scenario": {"scenario": "paper_nominal", "repeats": repeats, "rows": rows,
                      "fmu_over_direct": res["fmu"]["median"] / res["direct"]["median"],
-                     "target_rtf": TARGETS["rtf"]},
+                     "target_rtf": TARGETS["rtf"]["fmu"]},
     }
 
 
@@ -468,24 +465,10 @@ def markdown(args, res: dict) -> list[str]:
         lines += [f"**Section {name} failed in this run:** {error}", ""]
     if res.get("earlier"):
         lines += [f"Sections from an earlier run (`--only` ran the others): {', '.join(res['earlier'])}.", ""]
-    if "full" in res:
-        f = res["full"]
-        lines += ["### The target run: paper_nominal, 40 s", "",
-                  f"paper_nominal unchanged (its 40 s), median of {f['repeats']}; the target is 40 s simulated in "
-                  "at most 4 s of wall time.", ""] + table(
-            ["backend", "simulated (s)", "wall (s)", "real-time factor", "target"],
-            [[r["backend"], f"{r['sim_time_s']:g}", f"{r['wall_s']:.2f}", f"{r['rtf']:.2f}",
-              f">= {TARGETS['rtf']:g}: {verdict(r['rtf'] >= TARGETS['rtf'])}"] for r in f["rows"]])
-        lines += ["Stepping time per instance in the last run (s): " + "; ".join(
-            f"{r['backend']}: " + ", ".join(f"{k} {v:.2f}" for k, v in r["step_wall_last"].items()) for r in f["rows"])
-            + ".", ""]
+    if "runtime" in res:
+        lines += runtime_markdown(res["runtime"])
     if "native" in res:
         lines += native_markdown(res["native"])
-    if "realtime" in res:
-        lines += ["### Real-time factor", ""] + table(
-            ["scenario", "backend", "wall (s)", "real-time factor", "target"],
-            [[r["scenario"], r["backend"], f"{r['wall_s']:.2f}", f"{r['rtf']:.2f}",
-              f">= {TARGETS['rtf']:g}: {verdict(r['rtf'] >= TARGETS['rtf'])}"] for r in res["realtime"]["rows"]])
     if "kernels" in res:
         k = res["kernels"]
         lines += ["### Native kernels against numpy", "",
@@ -493,21 +476,6 @@ def markdown(args, res: dict) -> list[str]:
                   "that has one set to `kernel = \"numpy\"`, the reference implementation.", ""] + table(
             ["scenario", "native (s)", "numpy (s)", "speed-up"],
             [[r["scenario"], f"{r['native_s']:.2f}", f"{r['numpy_s']:.2f}", f"{r['speedup']:.2f}"] for r in k["rows"]])
-    if "fmi" in res:
-        lines += ["### FMI overhead", ""] + table(
-            ["scenario", "fmu (s)", "direct (s)", "fmu / direct", "target"],
-            [[r["scenario"], f"{r['fmu_s']:.2f}", f"{r['direct_s']:.2f}", f"{r['ratio']:.3f}",
-              f"<= {TARGETS['fmi']}: {verdict(r['ratio'] <= TARGETS['fmi'])}"] for r in res["fmi"]["rows"]])
-    if "floor" in res:
-        f = res["floor"]
-        bound = f"{f['rtf_bound']:.1f}" if f["rtf_bound"] else "-"
-        lines += ["### What the FMI calls alone cost", "",
-                  f"paper_nominal (7 instances, 2 ms) at {f['sim_times_s'][0]:g} s and {f['sim_times_s'][1]:g} s; the "
-                  "slope of wall time against simulated time per communication step (start-up drops out).", ""]
-        lines += table(["fmu (us per step)", "direct (us per step)", "FMI calls (us per step)",
-                        "real-time factor bound of any FMU run"],
-                       [[f"{f['per_step_s']['fmu'] * 1e6:.0f}", f"{f['per_step_s']['direct'] * 1e6:.0f}",
-                         f"{f['fmi_per_step_s'] * 1e6:.0f}", bound]])
     if "master" in res:
         m = res["master"]
         lines += ratio_section(
@@ -570,6 +538,28 @@ def markdown(args, res: dict) -> list[str]:
     return lines
 
 
+def runtime_markdown(r: dict) -> list[str]:
+    lines = ["### Whole runs against the floor", "",
+             "Each scenario's own 40 s, each run a whole process (`python -m bench.whole_run SCENARIO BACKEND`: "
+             "Python's start, the imports, instantiation, initialisation, stepping, the CSV and the summary; "
+             "the FMUs already built), median of "
+             f"{r['repeats']}, backends interleaved. The floor is the time the models spent inside their own "
+             "fmi2DoStep in the same runs (timed around each call by the master's C loop, "
+             "orchestrator/stepper.c): the C models alone, the same steps, no master; `floor / wall` is the "
+             "share of the whole process it is. libcosim runs the exported system in its C++ master, which is "
+             "Jacobi only: paper_nominal's gains need Gauss-Seidel (under Jacobi it diverges at t = 0.25 s in "
+             "every master), so libcosim is measured on multirate_default under Jacobi.", ""]
+    lines += table(["scenario", "backend", "wall (s)", "real-time factor", "target", "floor (s)", "floor / wall"],
+                   [[r_["scenario"] + "".join(f" `{x}`" for x in r_["set"]), r_["backend"], f"{r_['wall_s']:.2f}",
+                     f"{r_['rtf']:.1f}", f">= {r_['target_rtf']:g}: {verdict(r_['rtf'] >= r_['target_rtf'])}",
+                     f"{r_['floor_s']:.3f}", f"{r_['of_floor']:.3f}"] for r_ in r["rows"]])
+    lines += ["FMI overhead, fmu over direct (the same C models, as FMU files through FMPy against the build "
+              "cache's binaries in process): " + "; ".join(
+                  f"{f['scenario']}{''.join(' ' + x for x in f['set'])} {f['ratio']:.3f}" for f in r["fmi"])
+              + f"; target <= {r['target_fmi']}: {verdict(all(f['ratio'] <= r['target_fmi'] for f in r['fmi']))}.", ""]
+    return lines
+
+
 def native_markdown(n: dict) -> list[str]:
     p, i, sc = n["plant"], n["instantiate"], n["scenario"]
     lines = ["### Native FMUs against the python flavour", "",
@@ -629,9 +619,8 @@ def main(argv=None):
                       f"numpy {np.__version__}"}
     RESULTS.mkdir(parents=True, exist_ok=True)
     # each measurement: the sections it gives, and a function returning them as section -> result
-    single = [(name, globals()[name]) for name in SECTIONS if name not in ("realtime", "fmi")]  # named alike
-    measurements = [(("realtime", "fmi"), realtime_and_fmi)] + [
-        ((name,), lambda args, tmp, fn=fn, name=name: {name: fn(args, tmp)}) for name, fn in single]
+    measurements = [((name,), lambda args, tmp, fn=globals()[name], name=name: {name: fn(args, tmp)})
+                    for name in SECTIONS]
     with tempfile.TemporaryDirectory(prefix="quadload_bench_") as tmp:
         tmp = Path(tmp)
         for names, measure in measurements:

@@ -24,17 +24,21 @@ def test_a_failed_section_is_reported_and_the_others_are_kept(tmp_path, monkeypa
     assert "bench: stiffness FAILED: boom" in capsys.readouterr().out
 
 
-def test_realtime_failing_marks_fmi_failed_too(tmp_path, monkeypatch):
-    monkeypatch.setattr(br, "RESULTS", tmp_path)
-    (tmp_path / "fmi.json").write_text(json.dumps({"machine": "old", "rows": []}))
+def test_runtime_gives_each_backend_its_factor_and_the_share_of_the_floor(monkeypatch):
+    walls = {"direct": 1.0, "fmu": 1.1, "libcosim": 4.0}
 
-    def boom(args, tmp):
-        raise RuntimeError("no FMUs")
-    monkeypatch.setattr(br, "realtime_and_fmi", boom)
-    seen = {}
-    monkeypatch.setattr(br, "markdown", lambda args, res: seen.update(res) or [])
-    assert br.main(["--only", "fmi", "--no-doc"]) == 1
-    assert set(seen["failed"]) == {"realtime", "fmi"} and "fmi" not in seen
+    def process(scenario, sets, backend):   # 40 s simulated; the models' steps take 0.25 s
+        short = "stop_time=0.1" in sets
+        return {"wall": 0.0 if short else walls[backend], "final_time": 0.1 if short else 40.0,
+                "floor": None if backend == "libcosim" else 0.25}
+    monkeypatch.setattr(br, "whole_process", process)
+    out = br.runtime(type("Args", (), {"repeats": 3})(), None)
+    rows = {(r["scenario"], tuple(r["set"]), r["backend"]): r for r in out["rows"]}
+    jacobi = rows[("multirate_default", ("coupling=jacobi",), "libcosim")]
+    assert (jacobi["rtf"], jacobi["of_floor"], jacobi["target_rtf"]) == (10.0, 0.0625, 25.0)
+    assert rows[("paper_nominal", (), "fmu")]["rtf"] == 40.0 / 1.1
+    assert [f["ratio"] for f in out["fmi"]] == [1.1, 1.1, 1.1]   # fmu over direct, per case
+    assert len(br.runtime_markdown(out)) > 5
 
 
 def test_a_clean_run_exits_0(tmp_path, monkeypatch):
