@@ -4,14 +4,9 @@ Every instance steps with its own communication step, n_i base steps, starting a
 m with m % n_i == 0, as t = m * base (in ticks, see timebase.py). Its outputs are read right after
 its step and labelled with the step's end.
 
-When a target instance T (step n_T) steps at m, an input fed by source S (step n_S) gets:
-  gauss-seidel  S's latest outputs at that moment: instances due at m step one after the other in
-                the dependency order (sources before the feedthrough instances they feed), so an
-                S earlier in the order has already stepped at m, and a slower S shows the output
-                of its step that ends after m (labelled in the future).
-  jacobi        libcosim's fixed-step rule: all instances due at m step on the values of before m;
-                a connection transfers only at base steps m with m % lcm(n_S, n_T) == 0, taking S's
-                output at m. For n_S | n_T or n_T | n_S that is S's latest output labelled <= m.
+When a target instance T (step n_T) steps at m, an input fed by source S (step n_S) gets what the
+scenario's coupling scheme gives (orchestrator/coupling/: gauss-seidel, S's latest outputs at that
+moment; jacobi, libcosim's rule, the values of before m), and with
   extrapolation "linear": inputs of real type from a slower S are the straight line through the
                 last two outputs T has received from S, evaluated at m; "hold": the last value.
 Recorded values at t: each instance's outputs at its latest communication point <= t, and the
@@ -29,6 +24,7 @@ import math
 import time as clock
 
 from . import stepper
+from .coupling import SCHEMES
 from .errors import SimulationError
 from .picking import finite_check, picker
 from .structure import SystemStructure
@@ -119,7 +115,7 @@ class Master:
         self.base, self.start = sc.base_step, sc.start
         self.total = (sc.stop - sc.start) // sc.base_step  # base steps in the run
         self.record_every = sc.record_interval // sc.base_step
-        self.gauss_seidel = sc.coupling == "gauss-seidel"
+        self.coupling = SCHEMES[sc.coupling]
         self.m = 0  # base steps done
         self.runs = self._runs(structure, slaves, manipulators)
         self.order = [self.runs[n] for n in structure.order]
@@ -202,7 +198,7 @@ class Master:
             # the inputs are one gather from [start values, feed 1's values, feed 2's, ...]
             values = list(run.base)
             for feed in run.feeds:
-                if self.gauss_seidel or m % feed.period == 0:
+                if self.coupling.transfers(feed, m):
                     feed.take()
                 values += feed.values(m)
             values = list(run.gather(values))
@@ -257,13 +253,7 @@ class Master:
         m = self.m
         t = self.seconds(m)
         due = [r for r in self.order if m % r.n == 0]
-        if self.gauss_seidel:
-            for run in due:
-                self._advance(run, m, t, self._inputs(run, m))
-        else:
-            staged = [(run, self._inputs(run, m)) for run in due]
-            for run, values in staged:
-                self._advance(run, m, t, values)
+        self.coupling.step(self, due, m, t)
         self.m = m + 1
         if self.m % self.record_every == 0 or self.m == self.total:
             self._record(self.m)

@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import patterns, quadrotors, timebase
+from .coupling import SCHEMES
 from .errors import ScenarioError
 from .naming import DEFAULT_INDEXED_NAMES
 
-COUPLINGS = ("gauss-seidel", "jacobi")
+COUPLINGS = tuple(SCHEMES)
 EXTRAPOLATIONS = ("hold", "linear")
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
@@ -439,7 +440,7 @@ def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None)
 
     return Scenario(
         path=path, description=top.get("description", (str,), ""), quadrotors=n, start=start, stop=stop, base_step=base,
-        coupling=top.choice("coupling", COUPLINGS), extrapolation=top.choice("extrapolation", EXTRAPOLATIONS),
+        coupling=top.choice("coupling", tuple(SCHEMES)), extrapolation=top.choice("extrapolation", EXTRAPOLATIONS),
         fmu_files=files, fmu_dir=Path(fmu_dir).resolve(), auto_connect=top.get("auto_connect", (bool,), True),
         indexed_names=tuple(names), instances=tuple(instances), connections=tuple(_connections(top)),
         overrides=tuple(_overrides(top, start)), record=None if variables is None else tuple(variables),

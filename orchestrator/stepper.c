@@ -50,7 +50,7 @@ typedef struct {
     int n_runs;
     Run *runs;                           /* in the dependency order */
     Feed *feeds;
-    int gauss_seidel;
+    int coupling;                        /* QL_JACOBI or QL_GAUSS_SEIDEL (orchestrator/coupling/) */
     long long start, base;               /* ticks of 1 ns */
     long long total, record_every;
     int n_cols;
@@ -62,6 +62,7 @@ typedef struct {
 } Plan;
 
 enum { QL_BOUND, QL_ROWS, QL_HEARD, QL_CALL, QL_NOT_FINITE };
+enum { QL_JACOBI, QL_GAUSS_SEIDEL };
 enum { QL_SET, QL_STEP, QL_GET };
 
 typedef struct {
@@ -96,7 +97,7 @@ static void gather(Plan *p, Run *r, long long m) {
     memcpy(r->inputs, r->base, sizeof(double) * (size_t)r->n_in);
     for (int j = 0; j < r->n_feeds; j++) {
         Feed *f = &p->feeds[r->first_feed + j];
-        if (p->gauss_seidel || m % f->period == 0) take(f, &p->runs[f->source]);
+        if (p->coupling == QL_GAUSS_SEIDEL || m % f->period == 0) take(f, &p->runs[f->source]);
         if (f->linear == NULL || !f->has_prev) {
             for (int k = 0; k < f->n_pairs; k++) r->inputs[f->in_slot[k]] = f->cur[k];
         } else {
@@ -158,7 +159,7 @@ EXPORT int ql_steps(Plan *p, long long *m, long long bound, Event *ev) {
     long seen = *p->heard;
     while (*m < bound) {
         long long at = *m;
-        if (p->gauss_seidel) {
+        if (p->coupling == QL_GAUSS_SEIDEL) {
             for (int i = 0; i < p->n_runs; i++) {
                 if (at % p->runs[i].n) continue;
                 gather(p, &p->runs[i], at);

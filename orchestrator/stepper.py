@@ -1,6 +1,6 @@
 """The master's base steps in C (stepper.c) for runs it can take: the same algorithm, planned once.
 
-Taken when every instance is an FMU instance (backends/fmi.py, which gives the C functions and the
+Taken when the coupling scheme is one it runs, every instance is an FMU instance (backends/fmi.py, which gives the C functions and the
 component), every value exchanged or recorded is Real and no manipulator acts; otherwise the
 master steps in Python (algorithm.py), which stays the reference: both give the same bytes
 (tests/test_stepper.py). The master's state moves into the plan's buffers when stepping starts
@@ -17,6 +17,7 @@ from .errors import SimulationError
 
 SOURCE = Path(__file__).with_name("stepper.c")
 BOUND, ROWS, HEARD, CALL, NOT_FINITE = range(5)
+JACOBI, GAUSS_SEIDEL = range(2)     # the coupling schemes it runs (orchestrator/coupling/)
 CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
 CAPACITY = 64        # rows per return to Python
 MOST_STEPS = 4096    # base steps per return, so a stop request is seen soon
@@ -43,7 +44,7 @@ class FeedC(C.Structure):
 
 class PlanC(C.Structure):
     _fields_ = [("n_runs", C.c_int), ("runs", C.POINTER(RunC)), ("feeds", C.POINTER(FeedC)),
-                ("gauss_seidel", C.c_int), ("start", _ll), ("base", _ll), ("total", _ll), ("record_every", _ll),
+                ("coupling", C.c_int), ("start", _ll), ("base", _ll), ("total", _ll), ("record_every", _ll),
                 ("n_cols", C.c_int), ("col_run", _int_p), ("col_output", _int_p), ("col_slot", _int_p),
                 ("capacity", C.c_int), ("rows", _double_p), ("row_m", C.POINTER(_ll)),
                 ("heard", C.POINTER(C.c_long))]
@@ -72,6 +73,8 @@ def library():
 
 def takes(master) -> bool:
     """Whether this C loop can step the master's runs (else the master steps in Python)."""
+    if master.coupling.stepper is None:
+        return False
     for run in master.order:
         if run.adjust or not hasattr(run.slave, "functions"):
             return False
@@ -121,7 +124,7 @@ class Stepper:
             first += len(run.feeds)
         cells = master.cells
         p.n_runs, p.runs, p.feeds = len(runs), self.runs, self.feeds
-        p.gauss_seidel = int(master.gauss_seidel)
+        p.coupling = master.coupling.stepper
         p.start, p.base, p.total, p.record_every = master.start, master.base, master.total, master.record_every
         p.n_cols = len(cells)
         p.col_run = self._keep(_ints([index[run.name] for run, _, _ in cells]))

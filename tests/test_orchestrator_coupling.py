@@ -127,3 +127,18 @@ def test_integer_ticks_end_exactly_at_the_stop_time(tmp_path, scenario_file):
     # ToyFaulty reports t + h of its last step: the step at k = 79999 started at 39.9995 exactly as parsed
     assert res["clock.time"][-1] == 79999 * 500000 / 1e9 + 0.0005
     assert list(res["time"]) == [k * 500000000 / 1e9 for k in range(81)]
+
+
+def test_a_third_coupling_scheme_is_one_object(tmp_path, monkeypatch):
+    """A scheme the C loop does not know (stepper None) runs in Python: here Jacobi's rule under
+    another name, which must give Jacobi's bytes."""
+    from orchestrator.coupling import SCHEMES
+    from orchestrator.coupling.jacobi import Jacobi
+
+    class PythonJacobi(Jacobi):
+        name, stepper = "jacobi-in-python", None
+    monkeypatch.setitem(SCHEMES, PythonJacobi.name, PythonJacobi())
+    runs = [run_scenario(SCENARIOS / "multirate_default.toml", tmp_path / c, ["stop_time=0.2", f"coupling={c}"], "direct")
+            for c in ("jacobi", PythonJacobi.name)]
+    assert [r.status for r in runs] == ["ok", "ok"]
+    assert runs[0].csv.read_bytes() == runs[1].csv.read_bytes()
