@@ -116,7 +116,8 @@ def test_runs_started_together_on_an_empty_cache_all_run_and_compile_each_model_
 
 
 def test_the_installed_package_carries_every_c_source_a_build_reads(tmp_path):
-    """The wheel `pip install .` installs: every .c and .h under components/native and fmus/native."""
+    """The wheel `pip install .` installs: every .c and .h under components/native and fmus/native, and
+    the master's C loop."""
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(ROOT), "-w", str(tmp_path)],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
@@ -124,7 +125,7 @@ def test_the_installed_package_carries_every_c_source_a_build_reads(tmp_path):
     with zipfile.ZipFile(wheel) as z:
         packed = {n for n in z.namelist() if n.endswith((".c", ".h"))}
     sources = {str(p.relative_to(ROOT)) for folder in ("components/native", "fmus/native")
-               for p in (ROOT / folder).rglob("*") if p.suffix in (".c", ".h")}
+               for p in (ROOT / folder).rglob("*") if p.suffix in (".c", ".h")} | {"orchestrator/stepper.c"}
     assert sources and packed == sources
 
 
