@@ -6,9 +6,14 @@ Names follow FMI's structured convention: ``load.x[1]``, ``load.R[1,2]``, ``quad
 """
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
+import numpy as np
+
+_TOKEN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[([0-9]+(?:,[0-9]+)*)\])?$")
 CAUSALITIES = ("parameter", "input", "output")
 TYPES = ("Real", "Integer", "Boolean", "String")
 
@@ -87,3 +92,42 @@ def variables(names: Sequence[str], causality: str, starts: Iterable, unit: str,
               description: str, type: str = "Real") -> list[Variable]:
     """One Variable per name, sharing unit and description."""
     return [Variable(n, causality, s, unit, description, type) for n, s in zip(names, starts, strict=True)]
+
+
+def split_name(name: str) -> tuple[str, tuple[int, ...]]:
+    """('quad_M', (1, 2)) for 'quad[2].M[3]': the name's group (its C field, fmus/layout.py) and
+    its 0-based indices."""
+    parts, index = [], []
+    for token in name.split("."):
+        m = _TOKEN.match(token)
+        if not m:
+            raise ValueError(f"variable {name!r}: {token!r} is not a name with optional [i] or [i,k] indices")
+        parts.append(m.group(1))
+        if m.group(2):
+            index += [int(i) - 1 for i in m.group(2).split(",")]
+    if any(i < 0 for i in index):
+        raise ValueError(f"variable {name!r}: indices start at 1")
+    return "_".join(parts), tuple(index)
+
+
+class Gather:
+    """The values of `names` in their order, from one array per group (split_name's: 'cable_q'
+    of shape (n, 3) for cable[j].q[i]), so that a block publishes by group and never by position."""
+
+    def __init__(self, names: Sequence[str]):
+        split = [split_name(n) for n in names]
+        self.names = list(names)
+        self.groups = list(dict.fromkeys(g for g, _ in split))
+        dims = {g: tuple(max(ix[k] for h, ix in split if h == g) + 1 for k in range(len(ix)))
+                for g, ix in split}
+        sizes = [math.prod(dims[g]) for g in self.groups]
+        offset = dict(zip(self.groups, np.cumsum([0] + sizes[:-1]).tolist()))
+        self.size = sum(sizes)
+        self._take = np.array([offset[g] + (int(np.ravel_multi_index(ix, dims[g])) if ix else 0) for g, ix in split],
+                              dtype=np.intp)
+
+    def __call__(self, groups: dict) -> np.ndarray:
+        flat = np.concatenate([np.ravel(groups[g]) for g in self.groups])
+        if flat.size != self.size:
+            raise ValueError(f"the groups {', '.join(self.groups)} hold {flat.size} values, not {self.size}")
+        return flat[self._take]

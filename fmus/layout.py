@@ -13,15 +13,14 @@ from __future__ import annotations
 
 import keyword
 import math
-import re
 from dataclasses import dataclass, field
 
+from components import interface
 from components.interface import Interface, Variable
 
 C_TYPES = {"Real": "double", "Integer": "int", "Boolean": "int", "String": "char"}
 STRUCTS = {"Real": "Reals", "Integer": "Integers", "Boolean": "Booleans", "String": "Strings"}
 CAUSALITY = {"parameter": "QL_PARAMETER", "input": "QL_INPUT", "output": "QL_OUTPUT"}
-_TOKEN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[([0-9]+(?:,[0-9]+)*)\])?$")
 _C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float for goto
 if inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
 void volatile while""".split())
@@ -33,17 +32,10 @@ class LayoutError(ValueError):
 
 def split_name(name: str) -> tuple[str, tuple[int, ...]]:
     """('quad_M', (1, 2)) for 'quad[2].M[3]': the group's field name and the 0-based indices."""
-    parts, index = [], []
-    for token in name.split("."):
-        m = _TOKEN.match(token)
-        if not m:
-            raise LayoutError(f"variable {name!r}: {token!r} is not a name with optional [i] or [i,k] indices")
-        parts.append(m.group(1))
-        if m.group(2):
-            index += [int(i) - 1 for i in m.group(2).split(",")]
-    if any(i < 0 for i in index):
-        raise LayoutError(f"variable {name!r}: indices start at 1")
-    return "_".join(parts), tuple(index)
+    try:
+        return interface.split_name(name)
+    except ValueError as e:
+        raise LayoutError(str(e)) from None
 
 
 @dataclass

@@ -2,10 +2,10 @@
 
 The way to change the physics in Python and still export it. Inside each FMU, resources/ holds
     <Name>_<hash>.py   entry module (named in slavemodule.txt) with `class <Name>(Fmi2Slave)`
-    ql_<hash>/         a private copy of `components` plus fmus/adapter.py, with the native kernels
-                       (components/native/*.c) compiled beside their sources, so the FMU needs no
-                       C compiler where it runs (it does need this platform: binaries/ is native too)
+    ql_<hash>/         a private copy of the Python of `components` plus fmus/adapter.py
     pythonfmu/         pythonfmu's Python side, added by FmuBuilder
+The FMU contains the Python blocks, the numpy oracle, and no C: its `kernel` parameter starts at
+"numpy" and refuses "native", which names the native flavour (components/kernel.py numpy_only).
 Why the hashes: every pythonfmu FMU in a host process shares one interpreter, and Python caches
 modules by name. The bundle's name is a hash of its source, so FMUs built from different source
 never see each other's code, while identical ones share it harmlessly (it holds no mutable
@@ -31,8 +31,6 @@ from pathlib import Path
 from pythonfmu import FmuBuilder
 from pythonfmu import __version__ as PYTHONFMU_VERSION
 
-from components.native import build, sources
-
 from .archive import normalise_zip
 from .registry import entry
 
@@ -40,9 +38,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def bundle_sources(root: Path = ROOT) -> dict[str, Path]:
-    """Bundle-relative path -> source file: all of components/ and the adapter."""
-    files = {p.relative_to(root).as_posix(): p for pattern in ("*.py", "*.c", "*.h")
-             for p in sorted((root / "components").rglob(pattern)) if "__pycache__" not in p.parts}
+    """Bundle-relative path -> source file: the Python of components/ and the adapter."""
+    files = {p.relative_to(root).as_posix(): p
+             for p in sorted((root / "components").rglob("*.py")) if "__pycache__" not in p.parts}
     for module in ("adapter.py", "description.py"):
         files[module] = root / "fmus" / module
     return files
@@ -62,9 +60,6 @@ def write_bundle(dest: Path, root: Path = ROOT) -> str:
     for rel, src in files.items():
         (dest / pkg / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dest / pkg / rel)
-    native = dest / pkg / "components" / "native"
-    for c in sources(native):
-        build(c.stem, native, native)
     modules = sorted(rel[:-3].replace("/", ".").removesuffix(".__init__") for rel in files if rel.endswith(".py"))
     (dest / pkg / "__init__.py").write_text(
         '"""Private copy of quadload\'s components and FMU adapter, made by fmus.build; do not edit.\n\n'
@@ -88,10 +83,11 @@ def entry_module(name: str, pkg: str) -> tuple[str, str]:
         "# pythonfmu < 0.7 finds the class by the text 'class X(Fmi2Slave):', 0.7 by its MRO: the alias suits both.\n"
         "from dataclasses import replace\n\n"
         f"from {pkg}.adapter import BlockSlave as Fmi2Slave\n"
+        f"from {pkg}.components.kernel import numpy_only\n"
         f"from {pkg}.{module} import {cls} as _Block\n\n\n"
         f"class {name}(Fmi2Slave):\n"
         "    def make_block(self):\n"
-        f"        block = _Block(**{kwargs!r})\n"
+        f"        block = numpy_only(_Block(**{kwargs!r}))\n"
         f"        if block.interface.model_name != {name!r}:   # a per-quadrotor-number model\n"
         f"            block.interface = replace(block.interface, model_name={name!r})\n"
         "        return block\n")

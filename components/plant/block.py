@@ -1,12 +1,9 @@
-"""Plant and PlantReduced as steppable blocks (see components/block.py).
+"""Plant and PlantReduced as steppable blocks (see components/block.py): the numpy oracle.
 
-The parameter `kernel` picks who computes the elastic plant's Cartesian steps and outputs:
-"native" (components/native/plant.c, the default) or "numpy" (the reference, cartesian.py). The
-native path fills the C kernel's input buffer straight from the values, makes two calls (step,
-outputs) and keeps the Python checks: non-finite outputs, manifold drift, compression warnings,
-with the numpy path's messages. The 'coordinates' formulation (the test oracle, not an FMU) has
-numpy code only: it checks `kernel` and ignores it. PlantReduced has numpy code only: its
-`kernel` defaults to "numpy" and "native" is refused.
+The parameter `kernel` is the hosts' choice of implementation (components/kernel.py): with any
+value but "numpy" they run the C models (components/native/models/plant.c, plant_reduced.c)
+instead of these blocks, which check the value and compute with numpy whatever it says.
+PlantReduced's `kernel` defaults to "numpy" and the block refuses "native".
 """
 from __future__ import annotations
 
@@ -14,16 +11,16 @@ import math
 
 import numpy as np
 
-from .. import native
 from ..block import Block
 from ..errors import NumericalError, ParameterError
+from ..interface import Gather, mat, vec
+from ..kernel import check_kernel
 from ..manifold import MANIFOLD_TOL
-from ..interface import mat, vec
+from .cable import elastic_energy
 from .cartesian import CartesianIntegrator
 from .coordinates import CoordinateIntegrator
 from .interface import plant_interface
-from .mechanics import elastic_energy, kinetic_energy
-from .native_kernel import NonFiniteInput
+from .mechanics import kinetic_energy
 from .params import PlantParams, cable_from_eps
 from .state import CoordState, Inputs, cable_kinematics, to_bodies, to_coords
 
@@ -44,20 +41,8 @@ class _PlantBlock(Block):
         j = range(1, n + 1)
         self._in_f = [f"quad[{k}].f" for k in j]
         self._in_M = [vec(f"quad[{k}].M") for k in j]
-        self._out_names = (vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a")
-                           + vec("load.dOmega"))
-        for k in j:
-            self._out_names += vec(f"cable[{k}].q") + vec(f"cable[{k}].omega") + [
-                f"cable[{k}].l", f"cable[{k}].dl", f"cable[{k}].tension"]
-        for k in j:
-            self._out_names += vec(f"quad[{k}].x") + vec(f"quad[{k}].v") + mat(f"quad[{k}].R") + vec(f"quad[{k}].Omega")
-        self._out_names += ["energy.kinetic", "energy.potential"]
         self._in_d = vec("dist.F") + vec("dist.M")
-        self._in_all = self._in_f + [k for row in self._in_M for k in row] + self._in_d   # the kernel's u order
-        at = {name: i for i, name in enumerate(self._out_names)}
-        self._at_T = np.array([at[f"cable[{k}].tension"] for k in j])
-        self._at_q = np.array([[at[x] for x in vec(f"cable[{k}].q")] for k in j])
-        self._at_R = np.array([[at[x] for x in mat(f"{body}.R")] for body in ["load"] + [f"quad[{k}]" for k in j]])
+        self._outputs = Gather([v.name for v in self.interface.of("output")])
 
     # -- parameters -------------------------------------------------------------------------
     def _m(self, name):
@@ -135,71 +120,32 @@ class _PlantBlock(Block):
                 raise NumericalError(f"{self.interface.model_name}: input {name} is not finite at t = {t}: {a.tolist()}")
         return u
 
-    def kernel(self):
-        """The integrator's compiled kernel, or None when numpy computes the steps."""
-        return getattr(self.integrator, "native", None)
-
-    def native_inputs(self, t: float, k) -> None:
-        """The inputs into kernel k's buffer. What the buffer does not take goes through inputs(t),
-        which raises the numpy path's error (or, for what only it can read, packs its result);
-        finiteness is checked by the kernel's step (and the caller of publish)."""
-        try:
-            k.u[:k.n_in] = [self.values[name] for name in self._in_all]
-        except (TypeError, ValueError):
-            k.pack(self.inputs(t))
-
     def do_step(self, t: float, h: float) -> None:
-        k = self.kernel()
-        if k is not None:
-            self.native_inputs(t, k)
-            try:
-                self.integrator.step(k.u, h)
-            except NonFiniteInput:
-                self.inputs(t)      # raises the numpy path's error, naming the input
-                raise
-            self.publish_native(t + h, k)
-            return
         u = self.inputs(t)
         with np.errstate(over="ignore", invalid="ignore"):  # publish reports a non-finite state, by name
             self.integrator.step(u, h)
             self.publish(t + h, u)
 
     def publish(self, t: float, u: Inputs | None = None) -> None:
-        k = self.kernel()
-        if k is not None:
-            self.native_inputs(t, k)
-            if not np.isfinite(k.u).all():
-                self.inputs(t)      # raises the numpy path's error, naming the input
-            self.publish_native(t, k)
-            return
         p = self.p
         u = u if u is not None else self.inputs(t)
         b, (q, omega, l, dl) = self.bodies_and_cables()
         a, dOm, T = self.integrator.accelerations(u)
         kin = kinetic_energy(p, b)
         pot = float(p.g * (p.m_L * b.x_L[2] + p.m_Q * np.sum(b.x_Q[:, 2]))) + elastic_energy(p, l)
-        parts = [b.x_L, b.v_L, b.R_L.ravel(), b.Omega_L, a, dOm]
-        cab = np.column_stack([q, omega, l, dl, T]).ravel()
-        quads = np.column_stack([b.x_Q, b.v_Q, b.R_Q.reshape(self.n, 9), b.Omega_Q]).ravel()
-        out = np.concatenate(parts + [cab, quads, [kin, pot]])
+        out = self._outputs({
+            "load_x": b.x_L, "load_v": b.v_L, "load_R": b.R_L, "load_Omega": b.Omega_L, "load_a": a, "load_dOmega": dOm,
+            "cable_q": q, "cable_omega": omega, "cable_l": l, "cable_dl": dl, "cable_tension": T,
+            "quad_x": b.x_Q, "quad_v": b.v_Q, "quad_R": b.R_Q, "quad_Omega": b.Omega_Q,
+            "energy_kinetic": kin, "energy_potential": pot})
         self.check_finite(t, out)
         self.check_manifold(t, np.concatenate([b.R_L[None], b.R_Q]), q)  # after the finiteness check: NaN is the clearer diagnosis
         self.note_compression(t, T)
-        self.values.update(zip(self._out_names, out.tolist()))
-
-    def publish_native(self, t: float, k) -> None:
-        """publish, with the outputs and the manifold errors computed by the kernel."""
-        out = k.outputs
-        if not k.publish():
-            self.check_finite(t, out)
-        if not k.on_manifold(MANIFOLD_TOL):    # the numpy check names the worst; it has the last word
-            self.check_manifold(t, out[self._at_R].reshape(-1, 3, 3), out[self._at_q])
-        self.note_compression(t, out[self._at_T])
-        self.values.update(zip(self._out_names, out.tolist()))
+        self.values.update(zip(self._outputs.names, out.tolist()))
 
     def check_finite(self, t, out) -> None:
         if not np.isfinite(out).all():
-            bad = [nm for nm, x in zip(self._out_names, out) if not np.isfinite(x)]
+            bad = [nm for nm, x in zip(self._outputs.names, out) if not np.isfinite(x)]
             raise NumericalError(f"{self.interface.model_name}: state became non-finite at t = {t:.6g} s "
                                  f"({', '.join(bad[:4])}{'...' if len(bad) > 4 else ''})")
 
@@ -248,9 +194,7 @@ class _PlantBlock(Block):
 
 
 class ElasticPlant(_PlantBlock):
-    """Elastic cables. `formulation` 'cartesian' (production) or 'coordinates' (the paper's, as oracle).
-
-    The parameter `kernel` applies to 'cartesian'; 'coordinates' checks it and runs numpy whatever it says."""
+    """Elastic cables. `formulation` 'cartesian' (production) or 'coordinates' (the paper's, as oracle)."""
 
     def __init__(self, n: int = 4, formulation: str = "cartesian"):
         if formulation not in ("cartesian", "coordinates"):
@@ -259,15 +203,13 @@ class ElasticPlant(_PlantBlock):
         super().__init__(n)
 
     def make_integrator(self, p):
-        kernel = native.check_kernel(self.values["kernel"])
-        if self.formulation == "coordinates":    # numpy only (the oracle): kernel is ignored
+        check_kernel(self.values["kernel"])
+        if self.formulation == "coordinates":
             return CoordinateIntegrator(p, reduced=False, max_step=self._max_step())
         order = int(self.values["integrator.order"])
         if order not in (0, 2, 4):
             raise ParameterError("integrator.order", f"must be 0 (automatic), 2 or 4, got {order}")
-        it = CartesianIntegrator(p, order=order, max_step=self._max_step(), kernel=kernel)
-        if it.native is not None and it.native.outputs.size != len(self._out_names):
-            raise RuntimeError("components/native/plant.c publishes another number of outputs than the block has")
+        it = CartesianIntegrator(p, order=order, max_step=self._max_step())
         if not it.h_stable >= MIN_SUBSTEP:
             raise ParameterError("cable.k", f"{p.k:g} N/m (with cable.c = {p.c:g} N s/m, m_Q = {p.m_Q:g} kg, "
                                  f"m_L = {p.m_L:g} kg, J_L and attach[j].r) needs internal steps of "
@@ -295,7 +237,7 @@ class ReducedPlant(_PlantBlock):
     reduced = True
 
     def make_integrator(self, p):
-        if native.check_kernel(self.values["kernel"]) == "native":
+        if check_kernel(self.values["kernel"]) == "native":
             raise ParameterError("kernel", "PlantReduced has no native kernel yet; use \"numpy\" (its default)")
         return CoordinateIntegrator(p, reduced=True, max_step=self._max_step())
 

@@ -16,10 +16,10 @@ cables' Delassus matrix). Each kick is the other's adjoint, so the step is symme
 Stoermer-Verlet for c = 0, and the damper alone is integrated by the A-stable trapezoidal rule);
 the Yoshida triple jump of it has order 4.
 
-Two kernels compute the step: "numpy" (this module's methods, the reference) and "native"
-(components/native/plant.c through native_kernel.py: the same formulas as compiled C, equal to
-rounding; tests/test_plant_native.py). Both work on one float64 state buffer, `state`, of which
-x_L, v_L, x_Q, v_Q, R and Pi are views, so bodies(), hidden() and restore() serve both.
+The cable law (tensions, the implicit kick's spring and damper) is cable.py's. This module is the
+numpy reference of the compiled kernel components/native/plant.c, which the Plant's C model runs
+(tests/test_plant_native.py holds the two to rounding). The state is one float64 buffer, `state`, of
+which x_L, v_L, x_Q, v_Q, R and Pi are views.
 """
 from __future__ import annotations
 
@@ -28,8 +28,8 @@ import math
 import numpy as np
 
 from ..manifold import E3, cross
-from .mechanics import tension
-from .native_kernel import PlantKernel
+from . import cable
+from .cable import tension
 from .params import PlantParams
 from .state import BodyState, Inputs
 
@@ -45,7 +45,6 @@ OMEGA_H = {2: 1.0, 4: 0.5}
 DAMPER_H = 0.5
 # symmetric Strang splitting of the free rigid body over its principal axes
 _AXES = ((0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5))
-KERNELS = ("numpy", "native")
 
 
 def state_views(state: np.ndarray, n: int) -> dict[str, np.ndarray]:
@@ -69,14 +68,12 @@ def _principal(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class CartesianIntegrator:
     """Owns the state in principal-axis frames; converts to/from BodyState at the boundary.
 
-    x_L, v_L, x_Q, v_Q, R, Pi are views of `state` (which the native kernel reads and writes):
-    write into them, never rebind them. Copies and pickles rebuild the views (and the kernel)."""
+    x_L, v_L, x_Q, v_Q, R, Pi are views of `state`: write into them, never rebind them. Copies and
+    pickles rebuild the views."""
 
-    def __init__(self, p: PlantParams, order: int = 0, max_step: float = 1e-3, kernel: str = "numpy"):
+    def __init__(self, p: PlantParams, order: int = 0, max_step: float = 1e-3):
         if order not in (0, 2, 4):
             raise ValueError("integrator.order must be 0 (automatic), 2 or 4")
-        if kernel not in KERNELS:
-            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
         self.p, self.max_step = p, max_step
         n = p.n
         I_L, self.V_L = _principal(p.J_L)
@@ -96,15 +93,10 @@ class CartesianIntegrator:
         self.state = np.zeros(18 * (n + 1))
         self._views = state_views(self.state, n)
         self.x_L, self.v_L, self.x_Q, self.v_Q, self.R, self.Pi = self._views.values()
-        self.kernel = kernel
-        self.native = None
-        if kernel == "native":
-            self.native = PlantKernel(self, YOSHIDA)
 
     def __reduce__(self):
-        # a plain deep copy would turn the views into arrays of their own, apart from the copied
-        # state, and keep the kernel's addresses of the original's buffers
-        return _rebuilt, (self.p, self.order, self.max_step, self.kernel, self.state)
+        # a plain deep copy would turn the views into arrays of their own, apart from the copied state
+        return _rebuilt, (self.p, self.order, self.max_step, self.state)
 
     # -- state conversion --------------------------------------------------------------
     def load(self, b: BodyState) -> None:
@@ -172,38 +164,20 @@ class CartesianIntegrator:
         self._impulse(T, q, b, h)
 
     def _kick_implicit(self, u: Inputs, h):
-        """Kick with the damper at the *new* velocities: (I + h c W) dl+ = dl*, W = G M^-1 G^T.
-
-        Tension-only cables: a taut cable whose tension would come out negative is slack for this
-        kick (no spring, no damper), and the solve is repeated without it (at most n times).
-        """
+        """Kick with the damper at the *new* velocities (cable.kick_implicit)."""
         p = self.p
         l, q, b = self._geometry()
-        stretch = l - p.L
-        active = stretch > 0 if p.tension_only else np.ones(len(l), bool)
-        W = None
         saved = (self.v_L.copy(), self.Pi.copy(), self.v_Q.copy())
-        for _ in range(len(l) + 1):
+
+        def restart():
             self.v_L[:], self.Pi[:], self.v_Q[:] = saved
             self._external(u, h)
-            spring = np.where(active, p.k * stretch, 0.0)
-            self._impulse(spring, q, b, h)
-            if p.c == 0.0:
-                return
-            if W is None:
-                W = (q @ q.T) / p.m_L + (b / self.I[0]) @ b.T + np.eye(len(l)) / p.m_Q
-            idx = np.flatnonzero(active)
-            T_d = np.zeros(len(l))
-            if len(idx):
-                A = np.eye(len(idx)) + (h * p.c) * W[np.ix_(idx, idx)]
-                T_d[idx] = p.c * np.linalg.solve(A, self._dl(q, b)[idx])
-            self._impulse(T_d, q, b, h)
-            if not p.tension_only:
-                return
-            pushing = active & (spring + T_d < 0)
-            if not pushing.any():
-                return
-            active &= ~pushing
+
+        def delassus():
+            return (q @ q.T) / p.m_L + (b / self.I[0]) @ b.T + np.eye(len(l)) / p.m_Q
+
+        cable.kick_implicit(p, l - p.L, h, delassus, restart, lambda T: self._impulse(T, q, b, h),
+                            lambda: self._dl(q, b))
 
     def _drift(self, h):
         self._geom = None
@@ -233,13 +207,7 @@ class CartesianIntegrator:
         return max(1, math.ceil(h / min(self.max_step, self.h_stable) - 1e-9))
 
     def step(self, u: Inputs, h: float) -> None:
-        """Advance by h with inputs held constant (zero-order hold).
-
-        Native kernel: u may also be the kernel's input buffer `native.u`, already filled."""
-        if self.native is not None:
-            self.native.step(u, self.substeps(h), h)
-            self._geom = None
-            return
+        """Advance by h with inputs held constant (zero-order hold)."""
         m = self.substeps(h)
         hs = h / m
         weights = YOSHIDA if self.order == 4 else (1.0,)
@@ -258,8 +226,8 @@ class CartesianIntegrator:
         return a, self.V_L @ (tau / self.I[0]), T
 
 
-def _rebuilt(p, order, max_step, kernel, state) -> CartesianIntegrator:
+def _rebuilt(p, order, max_step, state) -> CartesianIntegrator:
     """A CartesianIntegrator with the given state (pickles and copies; the geometry is recomputed)."""
-    it = CartesianIntegrator(p, order, max_step, kernel)
+    it = CartesianIntegrator(p, order, max_step)
     it.state[:] = state
     return it

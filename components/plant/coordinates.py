@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..manifold import E3, cross, hat, normalize, project_so3, tangent_part
-from .mechanics import tension
+from .cable import tension
 from .params import PlantParams
 from .state import CoordState, Inputs
 

@@ -1,7 +1,7 @@
 """Signals of the Plant and PlantReduced components (j = 1..n, i, k = 1..3).
 
-`kernel` (components/native): Plant computes its steps with the compiled kernel by default;
-PlantReduced has numpy code only, so its kernel defaults to "numpy" and refuses "native".
+`kernel` (components/kernel.py): Plant's hosts run its C model by default; PlantReduced's kernel
+defaults to "numpy", its block, which refuses "native".
 """
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import native
+from ..kernel import kernel_variable
 from ..interface import Interface, Variable, mat, variables, vec
 from .params import BOX_SIZE, PlantParams, default_attachments
 
@@ -76,10 +76,10 @@ def _parameters(n: int, reduced: bool) -> list[Variable]:
             Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"),
             Variable("integrator.order", "parameter", 0, "", "0: automatic, 2: Stoermer-Verlet splitting, 4: its Yoshida composition", "Integer"),
         ]
-        p.append(native.kernel_variable())
+        p.append(kernel_variable())
     else:
         p.append(Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"))
-        k = native.kernel_variable("numpy")
+        k = kernel_variable("numpy")
         p.append(replace(k, description=k.description + "; PlantReduced has no native kernel yet: 'numpy' only"))
     r = default_attachments(n)
     for j in range(1, n + 1):

@@ -1,30 +1,12 @@
-"""Cable forces, energy and momentum of the Cartesian bodies (shared by every formulation)."""
+"""Energy, momentum and power of the Cartesian bodies (shared by every formulation); the cable law is cable.py's."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..manifold import E3
+from .cable import elastic_energy, spring, taut, tension  # noqa: F401  (tension: the cable law beside the energies)
 from .params import PlantParams
 from .state import BodyState, cable_kinematics
-
-
-def tension(p: PlantParams, l: np.ndarray, dl: np.ndarray) -> np.ndarray:
-    """Spring-damper tension k (l - L) + c dl.
-
-    Bilateral cables (the paper's model) push when compressed. Tension-only cables carry nothing
-    while shorter than L and never push, even through their damper.
-    """
-    T = p.k * (l - p.L) + p.c * dl
-    if p.tension_only:
-        T = np.where(l > p.L, np.maximum(T, 0.0), 0.0)
-    return T
-
-
-def elastic_energy(p: PlantParams, l: np.ndarray) -> float:
-    s = l - p.L
-    if p.tension_only:
-        s = np.maximum(s, 0.0)
-    return float(0.5 * p.k * np.sum(s * s))
 
 
 def kinetic_energy(p: PlantParams, b: BodyState) -> float:
@@ -59,11 +41,8 @@ def input_power(p: PlantParams, b: BodyState, f, M, F_d, M_d) -> float:
 def damping_power(p: PlantParams, b: BodyState) -> float:
     """Power dissipated in the cable dampers (>= 0)."""
     _, _, l, dl = cable_kinematics(p, b)
-    spring = p.k * (l - p.L)
-    T = tension(p, l, dl)
-    if p.tension_only:
-        spring = np.where(l > p.L, spring, 0.0)
-    return float(np.sum((T - spring) * dl))
+    stretch = l - p.L
+    return float(np.sum((tension(p, l, dl) - spring(p, stretch, taut(p, stretch))) * dl))
 
 
 def gravity(p: PlantParams) -> np.ndarray:
