@@ -1,9 +1,9 @@
 /* The elastic Plant as a complete C model: what components/plant/block.py's ElasticPlant
    (formulation 'cartesian') does at run time, with its messages. The kernel components/native/plant.c
-   steps and publishes; this file builds the kernel's buffers from the parameters (what
-   CartesianIntegrator.__init__ and native_kernel.PlantKernel compute in numpy), sets the initial
-   state from the init.* parameters (state.py to_bodies, CartesianIntegrator.load) and keeps the
-   block's checks: parameters, inputs, a non-finite state, manifold drift, compression. */
+   steps and publishes; this file builds the kernel's constants from the parameters (what
+   CartesianIntegrator.__init__ computes in numpy), sets the initial state from the init.*
+   parameters (state.py to_bodies, CartesianIntegrator.load) and keeps the block's checks:
+   parameters, inputs, a non-finite state, manifold drift, compression. */
 #include "model.h"
 
 #include <math.h>
@@ -16,12 +16,6 @@
 #include "py_text.h"
 #include "vec3.h"
 
-/* components/native/plant.c */
-int plant_sizes(double *sizes);
-int plant_step(const double *prm, const double *u, double *s, double *work);
-int plant_publish(const double *prm, const double *u, const double *s, double *work, double *out);
-enum { PLANT_OK, PLANT_BAD_PARAMS, PLANT_SINGULAR, PLANT_BAD_INPUT, PLANT_NOT_FINITE };
-
 #define N QL_N
 #define MIN_SUBSTEP 1e-6       /* block.py */
 #define MANIFOLD_TOL 1e-6      /* manifold.py */
@@ -30,21 +24,6 @@ enum { PLANT_OK, PLANT_BAD_PARAMS, PLANT_SINGULAR, PLANT_BAD_INPUT, PLANT_NOT_FI
 #define OMEGA_H2 1.0           /* cartesian.py OMEGA_H, DAMPER_H */
 #define OMEGA_H4 0.5
 #define DAMPER_H 0.5
-#define N_OUT (PLANT_OUT_SIZE - 2)
-
-/* the kernel's constants (native_kernel.py prm), in order */
-enum { P_N, P_ORDER, P_M_L, P_M_Q, P_K, P_C, P_L, P_G, P_TENSION_ONLY, P_W1, P_W2, P_HEAD };
-/* the state buffer (cartesian.py state_views) */
-#define S_X_L 0
-#define S_V_L 3
-#define S_X_Q 6
-#define S_V_Q (6 + 3 * N)
-#define S_R (6 + 6 * N)
-#define S_PI (6 + 6 * N + 9 * (N + 1))
-/* the kernel's outputs (block.py _out_names) */
-#define O_LOAD_R 6
-#define O_CABLE(j) (24 + 9 * (j))
-#define O_QUAD(j) (24 + 9 * N + 18 * (j))
 
 /* What set-up derives from valid parameters. */
 typedef struct {
@@ -308,33 +287,35 @@ static void keep_first(void *ctx, const char *name, const char *text) {
     snprintf(f->text, sizeof f->text, "%s", text);
 }
 
-/* native_kernel.PlantKernel's prm */
-static void pack_constants(const Model *m, const Built *b, double *prm) {
+/* CartesianIntegrator.__init__'s constants */
+static void fill_constants(const Model *m, const Built *b, PlantConstants *k) {
     static const double e3[3] = {0.0, 0.0, 1.0};
     const double CBRT2 = pow(2.0, 1.0 / 3.0);
-    double head[P_HEAD] = {N, b->order, m->r.m_L, m->r.m_Q, b->k, b->c, m->r.L, m->r.g, m->b.cable_tension_only != 0,
-                           1.0 / (2.0 - CBRT2), -CBRT2 / (2.0 - CBRT2)};
-    double *a = prm;
-    for (int i = 0; i < P_HEAD; i++) *a++ = head[i];
-    for (int i = 0; i < 3; i++) *a++ = b->I_L[i];
-    for (int j = 0; j < N; j++)
-        for (int i = 0; i < 3; i++) *a++ = b->I_Q[i];
-    memcpy(a, b->V_L, sizeof b->V_L); a += 9;
-    memcpy(a, b->V_Q, sizeof b->V_Q); a += 9;
-    for (int j = 0; j < N; j++, a += 3) m3t_vec(&b->V_L[0][0], m->r.attach_r[j], a);   /* r @ V_L */
-    m3t_vec(&b->V_Q[0][0], e3, a); a += 3;
-    for (int i = 0; i < 3; i++) *a++ = -m->r.g * e3[i];
-    memcpy(a, m->r.attach_r, sizeof m->r.attach_r); a += 3 * N;
-    memcpy(a, b->J_L, sizeof b->J_L); a += 9;
-    memcpy(a, b->J_Q, sizeof b->J_Q);
+    k->order = b->order;
+    k->m_L = m->r.m_L;
+    k->m_Q = m->r.m_Q;
+    k->g = m->r.g;
+    k->w1 = 1.0 / (2.0 - CBRT2);
+    k->w2 = -CBRT2 / (2.0 - CBRT2);
+    k->cable = (Cable){b->k, b->c, m->r.L, m->b.cable_tension_only != 0};
+    v3_copy(b->I_L, k->I[0]);
+    for (int j = 0; j < N; j++) v3_copy(b->I_Q, k->I[j + 1]);
+    memcpy(k->V_L, b->V_L, sizeof b->V_L);
+    memcpy(k->V_Q, b->V_Q, sizeof b->V_Q);
+    for (int j = 0; j < N; j++) m3t_vec(&b->V_L[0][0], m->r.attach_r[j], k->r[j]);   /* r @ V_L */
+    m3t_vec(&b->V_Q[0][0], e3, k->e3_Q);
+    for (int i = 0; i < 3; i++) k->g_vec[i] = -m->r.g * e3[i];
+    memcpy(k->r_body, m->r.attach_r, sizeof m->r.attach_r);
+    memcpy(k->J_L, b->J_L, sizeof b->J_L);
+    memcpy(k->J_Q, b->J_Q, sizeof b->J_Q);
 }
 
 /* state.py to_bodies of the init.* coordinates, then CartesianIntegrator.load */
-static void load_initial(const Model *m, const Built *b, double *s) {
+static void load_initial(const Model *m, const Built *b, PlantState *s) {
     const Reals *r = &m->r;
     const double *R_L = &r->init_load_R[0][0];
-    v3_copy(r->init_load_x, s + S_X_L);
-    v3_copy(r->init_load_v, s + S_V_L);
+    v3_copy(r->init_load_x, s->x_L);
+    v3_copy(r->init_load_v, s->v_L);
     for (int j = 0; j < N; j++) {
         const double *q = r->init_cable_q[j], *w = r->init_cable_omega[j];
         double Rr[3], Oxr[3], ROxr[3], om[3], dq[3], l = r->init_cable_l[j], dl = r->init_cable_dl[j];
@@ -345,88 +326,31 @@ static void load_initial(const Model *m, const Built *b, double *s) {
         for (int i = 0; i < 3; i++) om[i] = w[i] - qw * q[i];     /* manifold.py tangent_part */
         v3_cross(om, q, dq);
         for (int i = 0; i < 3; i++) {
-            s[S_X_Q + 3 * j + i] = (r->init_load_x[i] + Rr[i]) - l * q[i];
-            s[S_V_Q + 3 * j + i] = ((r->init_load_v[i] + ROxr[i]) - dl * q[i]) - l * dq[i];
+            s->x_Q[j][i] = (r->init_load_x[i] + Rr[i]) - l * q[i];
+            s->v_Q[j][i] = ((r->init_load_v[i] + ROxr[i]) - dl * q[i]) - l * dq[i];
         }
     }
     double Om[3];
-    m3_mul(R_L, &b->V_L[0][0], s + S_R);
+    m3_mul(R_L, &b->V_L[0][0], &s->R[0][0][0]);
     m3t_vec(&b->V_L[0][0], r->init_load_Omega, Om);
-    for (int i = 0; i < 3; i++) s[S_PI + i] = b->I_L[i] * Om[i];
+    for (int i = 0; i < 3; i++) s->Pi[0][i] = b->I_L[i] * Om[i];
     for (int j = 0; j < N; j++) {
-        m3_mul(&r->init_quad_R[j][0][0], &b->V_Q[0][0], s + S_R + 9 * (j + 1));
+        m3_mul(&r->init_quad_R[j][0][0], &b->V_Q[0][0], &s->R[j + 1][0][0]);
         m3t_vec(&b->V_Q[0][0], r->init_quad_Omega[j], Om);
-        for (int i = 0; i < 3; i++) s[S_PI + 3 * (j + 1) + i] = b->I_Q[i] * Om[i];
+        for (int i = 0; i < 3; i++) s->Pi[j + 1][i] = b->I_Q[i] * Om[i];
     }
 }
 
-static QlStatus check_kernel_sizes(Model *m) {
-    double sizes[5] = {N, 0, 0, 0, 0};
-    if (plant_sizes(sizes) == PLANT_OK && sizes[1] == PLANT_PRM_SIZE && sizes[2] == PLANT_STATE_SIZE
-        && sizes[3] == PLANT_WORK_SIZE && sizes[4] == PLANT_OUT_SIZE)
-        return QL_OK;
-    return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c and models/plant.h disagree on the buffer sizes");
-}
-
-/* -- publishing (block.py publish_native, check_finite, check_manifold, note_compression) ---------- */
-
-#define SLOT(field) ((int)(offsetof(Reals, field) / sizeof(double)))
-
-static int slots(int *slot, int at, int first, int count) {
-    for (int i = 0; i < count; i++) slot[at + i] = first + i;
-    return at + count;
-}
-
-/* Reals slot of each kernel output (the kernel's order is block.py _out_names) */
-static void output_slots(int slot[N_OUT]) {
-    int at = slots(slot, 0, SLOT(load_x), 3);
-    at = slots(slot, at, SLOT(load_v), 3);
-    at = slots(slot, at, SLOT(load_R), 9);
-    at = slots(slot, at, SLOT(load_Omega), 3);
-    at = slots(slot, at, SLOT(load_a), 3);
-    at = slots(slot, at, SLOT(load_dOmega), 3);
-    for (int j = 0; j < N; j++) {
-        at = slots(slot, at, SLOT(cable_q) + 3 * j, 3);
-        at = slots(slot, at, SLOT(cable_omega) + 3 * j, 3);
-        at = slots(slot, at, SLOT(cable_l) + j, 1);
-        at = slots(slot, at, SLOT(cable_dl) + j, 1);
-        at = slots(slot, at, SLOT(cable_tension) + j, 1);
-    }
-    for (int j = 0; j < N; j++) {
-        at = slots(slot, at, SLOT(quad_x) + 3 * j, 3);
-        at = slots(slot, at, SLOT(quad_v) + 3 * j, 3);
-        at = slots(slot, at, SLOT(quad_R) + 9 * j, 9);
-        at = slots(slot, at, SLOT(quad_Omega) + 3 * j, 3);
-    }
-    at = slots(slot, at, SLOT(energy_kinetic), 1);
-    slots(slot, at, SLOT(energy_potential), 1);
-}
-
-/* the names of the first 4 non-finite outputs, ", "-joined, "..." after them if there are more */
-static QlStatus non_finite(Model *m, double t, const double *out, const int *slot) {
-    char names[600] = "", b[QL_REPR_MAX];
-    int found = 0;
-    for (int i = 0; i < N_OUT; i++) {
-        if (isfinite(out[i])) continue;
-        if (found++ < 4) {
-            size_t at = strlen(names);
-            snprintf(names + at, sizeof names - at, "%s%s", found > 1 ? ", " : "", ql_variable_of_real(slot[i])->name);
-        }
-    }
-    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: state became non-finite at t = %s s (%s%s)", MODEL_IDENTIFIER,
-                   ql_g(t, 6, b), names, found > 4 ? "..." : "");
-}
-
-static double rotation_error(const double *R) { return orthonormality_error((const double (*)[3])R); }
+/* -- publishing (block.py publish, check_finite, check_manifold, note_compression) ---------------- */
 
 static double unit_error(const double *q) { return fabs(sqrt(v3_dot(q, q)) - 1.0); }
 
 /* the worst of load.R, quad[1].R, cable[1].q, quad[2].R, ... (the first of equals), if beyond the tolerance */
-static QlStatus check_manifold(Model *m, double t, const double *out) {
+static QlStatus check_manifold(Model *m, double t, const Reals *o) {
     char name[64] = "load.R", b[QL_REPR_MAX], tb[QL_REPR_MAX];
-    double worst = rotation_error(out + O_LOAD_R), unit = 0.0, rot = worst;
+    double worst = orthonormality_error(o->load_R), unit = 0.0, rot = worst;
     for (int j = 0; j < N; j++) {
-        double e[2] = {rotation_error(out + O_QUAD(j) + 6), unit_error(out + O_CABLE(j))};
+        double e[2] = {orthonormality_error(o->quad_R[j]), unit_error(o->cable_q[j])};
         rot = fmax(rot, e[0]);
         unit = fmax(unit, e[1]);
         for (int k = 0; k < 2; k++)
@@ -440,50 +364,39 @@ static QlStatus check_manifold(Model *m, double t, const double *out) {
                    name, ql_g(worst, 3, b), ql_g(t, 6, tb));
 }
 
-static void note_compression(Model *m, double t, const double *out) {
-    for (int j = 0; j < N; j++) ql_note_compression(m, &m->st.compression[j], j, out[O_CABLE(j) + 8], t);
+static void note_compression(Model *m, double t, const Reals *o) {
+    for (int j = 0; j < N; j++) ql_note_compression(m, &m->st.compression[j], j, o->cable_tension[j], t);
 }
 
-/* The outputs at t from the state and the inputs u (the kernel's input buffer). */
-static QlStatus publish(Model *m, double t, const double *u) {
-    double work[PLANT_WORK_SIZE], out[PLANT_OUT_SIZE];
-    int slot[N_OUT];
-    output_slots(slot);
-    int code = plant_publish(m->st.prm, u, m->st.s, work, out);
-    if (code == PLANT_NOT_FINITE) return non_finite(m, t, out, slot);
+/* The outputs at t from the state and the present inputs; nothing published when a check fails. */
+static QlStatus publish(Model *m, double t) {
+    Reals o = m->r;
+    PlantDrift drift;
+    int code = plant_publish(&m->st.k, &m->r, &m->st.s, &o, &drift);
+    if (code == PLANT_NOT_FINITE) return ql_plant_outputs_finite(m, &o, t);
     if (code) return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c: failure code %d", code);
-    if (!(out[N_OUT] <= MANIFOLD_TOL && out[N_OUT + 1] <= MANIFOLD_TOL)) {
-        QlStatus s = check_manifold(m, t, out);
+    if (!(drift.rotation <= MANIFOLD_TOL && drift.unit <= MANIFOLD_TOL)) {
+        QlStatus s = check_manifold(m, t, &o);
         if (s != QL_OK) return s;
     }
-    note_compression(m, t, out);
-    for (int i = 0; i < N_OUT; i++) QL_REALS(m)[slot[i]] = out[i];
+    note_compression(m, t, &o);
+    m->r = o;
     return QL_OK;
 }
 
 /* -- inputs (block.py inputs) --------------------------------------------------------------------- */
 
-static int all_finite_values(const double *x, int n) {
-    for (int i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
-/* The inputs into the kernel's buffer u (f, M, dist.F, dist.M); a NaN or infinite one fails naming
-   its group and listing it whole. */
-static QlStatus pack_inputs(Model *m, double t, double *u) {
+/* A NaN or infinite input fails naming its group and listing it whole. */
+static QlStatus check_inputs(Model *m, double t) {
     const Reals *r = &m->r;
-    memcpy(u, r->quad_f, sizeof r->quad_f);
-    memcpy(u + N, r->quad_M, sizeof r->quad_M);
-    memcpy(u + 4 * N, r->dist_F, sizeof r->dist_F);
-    memcpy(u + 4 * N + 3, r->dist_M, sizeof r->dist_M);
     static const char *const names[4] = {"quad[j].f", "quad[j].M", "dist.F", "dist.M"};
-    const int at[4] = {0, N, 4 * N, 4 * N + 3}, rows[4] = {1, N, 1, 1}, cols[4] = {N, 3, 3, 3};
+    const double *at[4] = {r->quad_f, &r->quad_M[0][0], r->dist_F, r->dist_M};
+    const int rows[4] = {1, N, 1, 1}, cols[4] = {N, 3, 3, 3};
     for (int g = 0; g < 4; g++) {
-        if (all_finite_values(u + at[g], rows[g] * cols[g])) continue;
+        if (all_finite(at[g], rows[g] * cols[g])) continue;
         char list[1200], b[QL_REPR_MAX];
-        if (rows[g] == 1) ql_repr_list(u + at[g], cols[g], list, sizeof list);
-        else ql_repr_rows(u + at[g], rows[g], cols[g], list, sizeof list);
+        if (rows[g] == 1) ql_repr_list(at[g], cols[g], list, sizeof list);
+        else ql_repr_rows(at[g], rows[g], cols[g], list, sizeof list);
         return ql_fail(m, QL_NUMERICAL_ERROR, "%s: input %s is not finite at t = %s: %s", MODEL_IDENTIFIER, names[g],
                        ql_repr(t, b), list);
     }
@@ -496,16 +409,13 @@ QlStatus model_setup(Model *m) {
     First first = {0, "", ""};
     Built b;
     if (validate(m, keep_first, &first, &b)) return ql_parameter_error(m, first.name, "%s", first.text);
-    QlStatus s = check_kernel_sizes(m);
-    if (s != QL_OK) return s;
     memset(&m->st, 0, sizeof m->st);
-    pack_constants(m, &b, m->st.prm);
+    fill_constants(m, &b, &m->st.k);
     m->st.max_step = m->r.integrator_max_step;
     m->st.h_stable = b.h_stable;
-    load_initial(m, &b, m->st.s);
-    double u[PLANT_IN_SIZE + 2] = {0};
-    s = pack_inputs(m, m->clock, u);
-    return s != QL_OK ? s : publish(m, m->clock, u);
+    load_initial(m, &b, &m->st.s);
+    QlStatus s = check_inputs(m, m->clock);
+    return s != QL_OK ? s : publish(m, m->clock);
 }
 
 /* CartesianIntegrator.substeps */
@@ -514,16 +424,13 @@ static double substeps(const Model *m, double h) {
 }
 
 QlStatus model_step(Model *m, double t, double h) {
-    double u[PLANT_IN_SIZE + 2], work[PLANT_WORK_SIZE];
-    QlStatus s = pack_inputs(m, t, u);
+    QlStatus s = check_inputs(m, t);
     if (s != QL_OK) return s;
     double count = substeps(m, h);
-    u[PLANT_IN_SIZE] = h / count;
-    u[PLANT_IN_SIZE + 1] = count;
-    int code = plant_step(m->st.prm, u, m->st.s, work);
+    int code = plant_step(&m->st.k, &m->r, h / count, (long)count, &m->st.s);
     if (code == PLANT_SINGULAR) return ql_fail(m, QL_NUMERICAL_ERROR, "Singular matrix");
     if (code) return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c: failure code %d", code);
-    return publish(m, t + h, u);
+    return publish(m, t + h);
 }
 
 /* no direct feedthrough; nothing outside st to rebuild or release */

@@ -4,8 +4,10 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "linalg.h"
+#include "py_text.h"
 
 #define RANK_TOL 1e-9          /* params.py: numpy.linalg.matrix_rank(P, tol=1e-9) */
 #define SYMMETRY_TOL 1e-9
@@ -143,4 +145,22 @@ void ql_note_compression(Model *m, CompressionEpisode *e, int j, double tension,
         ql_warn(m, "%s: cable %d was in compression from t = %s s to %s s, worst tension %s N", MODEL_IDENTIFIER,
                 j + 1, ql_g(e->since, 6, b[0]), ql_g(t, 6, b[1]), ql_g(e->worst, 4, b[2]));
     }
+}
+
+QlStatus ql_plant_outputs_finite(Model *m, const Reals *o, double t) {
+    const double *reals = (const double *)o;
+    char names[4 * 40] = "", b[QL_REPR_MAX];
+    int bad = 0;
+    for (int vr = 0; vr < N_VARIABLES; vr++) {
+        const QlVariable *v = &QL_VARIABLES[vr];
+        if (v->type != QL_REAL || v->causality != QL_OUTPUT || isfinite(reals[v->slot])) continue;
+        if (bad < 4) {
+            size_t at = strlen(names);
+            snprintf(names + at, sizeof names - at, "%s%s", bad ? ", " : "", v->name);
+        }
+        bad++;
+    }
+    if (!bad) return QL_OK;
+    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: state became non-finite at t = %s s (%s%s)", MODEL_IDENTIFIER,
+                   ql_g(t, 6, b), names, bad > 4 ? "..." : "");
 }

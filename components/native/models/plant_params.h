@@ -32,6 +32,10 @@ void ql_principal(const double J[][3], double I[3], double V[][3]);
    each cable. */
 void ql_note_compression(Model *m, CompressionEpisode *e, int j, double tension, double t);
 
+/* QL_OK when every output in o is finite; else fails with block.py check_finite's NumericalError,
+   naming the first 4 non-finite outputs in interface order */
+QlStatus ql_plant_outputs_finite(Model *m, const Reals *o, double t);
+
 /* P^T (P P^T)^-1, 3n x 6 row-major (components/control/load.py LoadLaw); P of rank 6 */
 void ql_allocation_pinv(int n, const double r[][3], double *P_pinv);
 

@@ -560,24 +560,6 @@ static void outputs(const ReducedParams *p, const double *s, const Drive *u, Rea
     o->energy_potential = p->g * (p->m_L * s[PR_X_L + 2] + p->m_Q * heights) + 0.0;
 }
 
-static QlStatus check_finite(Model *m, const Reals *o, double t) {
-    const double *reals = (const double *)o;
-    char names[4 * 40] = "", b[QL_REPR_MAX];
-    int bad = 0;
-    for (int vr = 0; vr < N_VARIABLES; vr++) {
-        const QlVariable *v = &QL_VARIABLES[vr];
-        if (v->type != QL_REAL || v->causality != QL_OUTPUT || isfinite(reals[v->slot])) continue;
-        if (bad < 4) {
-            size_t at = strlen(names);
-            snprintf(names + at, sizeof names - at, "%s%s", bad ? ", " : "", v->name);
-        }
-        bad++;
-    }
-    if (!bad) return QL_OK;
-    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: state became non-finite at t = %s s (%s%s)", MODEL_IDENTIFIER,
-                   ql_g(t, 6, b), names, bad > 4 ? "..." : "");
-}
-
 static QlStatus check_manifold(Model *m, const double *s, double t) {
     char name[32] = "load.R", b[3][QL_REPR_MAX];
     double worst = orthonormality_error(s + PR_R_L);
@@ -608,7 +590,7 @@ static QlStatus publish(Model *m, double t) {
     Drive u = drive_of(&m->r);
     double T[N];
     outputs(&m->st.p, m->st.s, &u, &o, T);
-    QlStatus status = check_finite(m, &o, t);
+    QlStatus status = ql_plant_outputs_finite(m, &o, t);
     if (status == QL_OK) status = check_manifold(m, m->st.s, t);
     if (status != QL_OK) return status;
     note_compression(m, T, t);
