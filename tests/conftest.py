@@ -90,19 +90,33 @@ class Instance:
         self.fmu.freeInstance()
 
 
-@pytest.fixture
-def open_fmu(tmp_path):
-    """open_fmu(path, name="a") -> Instance; all are freed after the test."""
+def _opener(tmp: Path):
+    """open(path, name="a") -> Instance, and the instances it opened, to free."""
     from fmpy import extract
 
     opened, dirs = [], {}
 
     def _open(path: Path, name: str = "a") -> Instance:
         if path not in dirs:
-            dirs[path] = extract(str(path), unzipdir=str(tmp_path / f"fmu{len(dirs)}_{path.stem}"))
+            dirs[path] = extract(str(path), unzipdir=str(tmp / f"fmu{len(dirs)}_{path.stem}"))
         opened.append(Instance(path, Path(dirs[path]), name))
         return opened[-1]
+    return _open, opened
 
+
+@pytest.fixture
+def open_fmu(tmp_path):
+    """open_fmu(path, name="a") -> Instance; all are freed after the test."""
+    _open, opened = _opener(tmp_path)
+    yield _open
+    for inst in reversed(opened):
+        inst.close()
+
+
+@pytest.fixture(scope="module")
+def open_fmu_module(tmp_path_factory):
+    """open_fmu for module-scoped fixtures: the instances are freed after the module."""
+    _open, opened = _opener(tmp_path_factory.mktemp("instances"))
     yield _open
     for inst in reversed(opened):
         inst.close()

@@ -2,6 +2,7 @@
 oracle, an instance in Initialization Mode, and the messages a failed FMI call logged."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
@@ -83,3 +84,124 @@ def assert_state_reruns(inst, saved, fmu_path, open_fmu, run) -> list:
     assert run(twin) == first
     return first
 
+
+
+# -- the Plant's C model driven as the numpy side is ---------------------------------------------
+
+class Fmu:
+    """An Instance (conftest) seen through a block's set/get/initialize/step, so the tests' helpers
+    drive either."""
+
+    def __init__(self, inst):
+        self.inst = inst
+        self.outputs = inst.outputs
+
+    def set(self, name, value):
+        kind = self.inst.vars[name].type
+        self.inst.set_values({name: {"Integer": int, "Boolean": bool, "String": str}.get(kind, float)(value)})
+
+    def get(self, name):
+        return self.inst.get(name)
+
+    def initialize(self, t0=0.0):
+        self.inst.init(t0)
+
+    def step(self, t, h):
+        self.inst.fmu.doStep(t, h)
+
+    def row(self) -> list[float]:
+        return self.inst.reals(self.outputs)
+
+    def warnings(self) -> list[str]:
+        return [text for status, text in self.inst.messages if status == 1]
+
+
+def plant_fmu(open_fmu, n: int = 4, name: str = "native") -> Fmu:
+    """An instance of the cached native Plant FMU for n quadrotors (fmus/native_build.py)."""
+    from fmus.native_build import cached_build
+    from fmus.registry import model_name
+    return Fmu(open_fmu(cached_build(model_name("Plant", n)), name))
+
+
+def plant_values(p) -> dict:
+    """The Plant parameters of a PlantParams."""
+    from components.interface import mat, vec
+    values = {"m_L": p.m_L, "m_Q": p.m_Q, "L": p.L, "g": p.g, "cable.k": p.k, "cable.c": p.c,
+              "cable.tension_only": p.tension_only}
+    for name in ("J_L", "J_Q"):
+        values.update(zip(mat(name), getattr(p, name).ravel().tolist()))
+    for j in range(p.n):
+        values.update(zip(vec(f"attach[{j + 1}].r"), p.r[j].tolist()))
+    return values
+
+
+def set_initial_state(block, s) -> None:
+    """A CoordState as the block's (or FMU's) init.* parameters."""
+    from components.interface import mat, vec
+    named = {"init.load.x": s.x_L, "init.load.v": s.v_L, "init.load.Omega": s.Omega_L}
+    values = {k: x for name, a in named.items() for k, x in zip(vec(name), a)}
+    values.update(zip(mat("init.load.R"), s.R_L.ravel()))
+    for j in range(len(s.l)):
+        c = f"init.cable[{j + 1}]"
+        values.update(zip(vec(f"{c}.q"), s.q[j]))
+        values.update(zip(vec(f"{c}.omega"), s.omega[j]))
+        values.update({f"{c}.l": s.l[j], f"{c}.dl": s.dl[j]})
+        values.update(zip(mat(f"init.quad[{j + 1}].R"), s.R_Q[j].ravel()))
+        values.update(zip(vec(f"init.quad[{j + 1}].Omega"), s.Omega_Q[j]))
+    for k, x in values.items():
+        block.set(k, float(x))
+
+
+def set_inputs(block, u) -> None:
+    for j in range(len(u.f)):
+        block.set(f"quad[{j + 1}].f", float(u.f[j]))
+        for i in range(3):
+            block.set(f"quad[{j + 1}].M[{i + 1}]", float(u.M[j, i]))
+    for i in range(3):
+        block.set(f"dist.F[{i + 1}]", float(u.F_d[i]))
+        block.set(f"dist.M[{i + 1}]", float(u.M_d[i]))
+
+
+def published_bodies(get, n: int):
+    """The BodyState a Plant publishes, from get(list of names) -> values."""
+    from components.interface import mat, vec
+    from components.plant.state import BodyState
+
+    def arr(names, shape):
+        return np.array(get(names), dtype=float).reshape(shape)
+
+    quads = [f"quad[{j}]" for j in range(1, n + 1)]
+    return BodyState(arr(vec("load.x"), 3), arr(vec("load.v"), 3), arr(mat("load.R"), (3, 3)), arr(vec("load.Omega"), 3),
+                     arr([x for q in quads for x in vec(f"{q}.x")], (n, 3)),
+                     arr([x for q in quads for x in vec(f"{q}.v")], (n, 3)),
+                     arr([x for q in quads for x in mat(f"{q}.R")], (n, 3, 3)),
+                     arr([x for q in quads for x in vec(f"{q}.Omega")], (n, 3)))
+
+
+class NativePlant:
+    """The Plant's C model (its cached native FMU, in this process) with the calls of a
+    CartesianIntegrator: load(BodyState), step(Inputs, h), bodies() (from the published outputs),
+    order (the automatic choice as cartesian.py makes it, which the C model makes alike:
+    tests/test_native_plant.py). The label of what it runs is `kernel`."""
+    kernel = "native"
+
+    def __init__(self, open_fmu, p, order: int = 0, max_step: float = 1e-3):
+        from components.plant.cartesian import CartesianIntegrator
+        self.p, self.t = p, 0.0
+        self.order = CartesianIntegrator(p, order=order, max_step=max_step).order
+        self.fmu = plant_fmu(open_fmu, p.n)
+        for k, v in {**plant_values(p), "integrator.order": order, "integrator.max_step": max_step}.items():
+            self.fmu.set(k, v)
+
+    def load(self, b) -> None:
+        from components.plant.state import to_coords
+        set_initial_state(self.fmu, to_coords(self.p, b))
+        self.fmu.initialize(0.0)
+
+    def step(self, u, h: float) -> None:
+        set_inputs(self.fmu, u)
+        self.fmu.step(self.t, h)
+        self.t += h
+
+    def bodies(self):
+        return published_bodies(self.fmu.inst.reals, self.p.n)

@@ -1,4 +1,7 @@
-"""The two elastic formulations agree; stiff cables stay stable and accurate; eps -> 0 approaches the reduced model."""
+"""The two elastic formulations agree; stiff cables stay stable and accurate; eps -> 0 approaches the reduced model.
+
+The Cartesian formulation runs as numpy (CartesianIntegrator) and as the Plant's C model
+(tests/native_oracle.py); the eps sweep, long, as the C model only."""
 from __future__ import annotations
 
 import numpy as np
@@ -11,16 +14,17 @@ from components.plant.coordinates import CoordinateIntegrator, prop1_acceleratio
 from components.plant.params import PlantParams, cable_from_eps
 from components.plant.state import Inputs, to_bodies, to_coords
 from components.interface import vec
+from native_oracle import NativePlant, plant_fmu, published_bodies
 from plant_cases import excited_state, random_inputs, smooth_inputs
 
 H = 1e-3
 
 
-def test_formulations_agree_to_1e9_under_random_inputs():
-    """Both kernels of the Cartesian formulation against the coordinates one."""
+def test_formulations_agree_to_1e9_under_random_inputs(open_fmu):
+    """Both implementations of the Cartesian formulation against the coordinates one."""
     p = PlantParams.paper(k=1e3, c=5.0)
     s0 = excited_state(p, seed=2)
-    carts = [CartesianIntegrator(p, order=4, max_step=1e-4, kernel=k) for k in ("numpy", "native")]
+    carts = [CartesianIntegrator(p, order=4, max_step=1e-4), NativePlant(open_fmu, p, order=4, max_step=1e-4)]
     coord = CoordinateIntegrator(p, reduced=False, max_step=1e-4)
     for cart in carts:
         cart.load(to_bodies(p, s0))
@@ -36,7 +40,7 @@ def test_formulations_agree_to_1e9_under_random_inputs():
         a = cart.bodies()
         for name in ("x_L", "v_L", "R_L", "Omega_L", "x_Q", "v_Q", "R_Q", "Omega_Q"):
             x, y = getattr(a, name), getattr(b, name)
-            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, np.max(np.abs(y))), (cart.kernel, name)
+            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, np.max(np.abs(y))), (type(cart).__name__, name)
 
 
 def test_prop1_and_reduced_accelerations_agree_when_cables_are_rigid_in_motion():
@@ -83,17 +87,18 @@ def drive(block, steps, params):
 EPS = (0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
 
 
-@pytest.fixture(scope="module", params=["native", "numpy"])
-def eps_runs(request):
+@pytest.fixture(scope="module")
+def eps_runs(open_fmu_module):
+    open_fmu = open_fmu_module
     steps = 1000
     reduced, _ = drive(ReducedPlant(), steps, {})
     runs = {}
     for eps in EPS:
         k, c = cable_from_eps(eps)
-        prm = {"cable.k": k, "cable.c": c, "kernel": request.param}
-        X, blk = drive(ElasticPlant(), steps, prm)
-        Xf, _ = drive(ElasticPlant(), steps, {**prm, "integrator.max_step": H / 8})
-        runs[eps] = dict(X=X, fine=Xf, block=blk)
+        prm = {"cable.k": k, "cable.c": c}
+        X, blk = drive(plant_fmu(open_fmu), steps, prm)
+        Xf, _ = drive(plant_fmu(open_fmu, name="fine"), steps, {**prm, "integrator.max_step": H / 8})
+        runs[eps] = dict(X=X, fine=Xf, bodies=published_bodies(blk.inst.reals, 4))
     return reduced, runs
 
 
@@ -106,7 +111,7 @@ def test_stiff_cables_stay_stable_and_accurate_at_1ms(eps_runs):
         dev = np.max(np.abs(r["fine"] - reduced))
         assert np.all(np.isfinite(r["X"]))
         assert err < 0.1 * dev, (eps, err, dev)
-        b = r["block"].integrator.bodies()
+        b = r["bodies"]
         assert orthonormality_error(b.R_L) < 1e-12 and orthonormality_error(b.R_Q) < 1e-12
 
 

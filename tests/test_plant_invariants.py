@@ -1,4 +1,7 @@
-"""Energy, momentum and work-energy of the elastic plant in both formulations, and of the reduced model."""
+"""Energy, momentum and work-energy of the elastic plant in both formulations, and of the reduced model.
+
+The Cartesian formulation's long runs are the C model's (tests/native_oracle.py NativePlant), which
+tests/test_plant_native.py holds to the numpy reference to rounding."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,19 +12,28 @@ from components.plant.cartesian import CartesianIntegrator
 from components.plant.coordinates import CoordinateIntegrator
 from components.plant.params import PlantParams
 from components.plant.state import Inputs, to_bodies
+from native_oracle import NativePlant
 from plant_cases import excited_state, smooth_inputs
 
 H = 1e-3
-KERNELS = ("numpy", "native")   # the reference and the compiled kernel (tests/test_plant_native.py)
+KERNELS = ("numpy", "native")   # the reference and the C model
+
+
+@pytest.fixture
+def cartesian(open_fmu):
+    """cartesian(kernel, p, order=0, max_step=1e-3): CartesianIntegrator, or the C model driven alike."""
+    def make(kernel, p, order=0, max_step=1e-3):
+        return CartesianIntegrator(p, order=order, max_step=max_step) if kernel == "numpy" else \
+            NativePlant(open_fmu, p, order=order, max_step=max_step)
+    return make
 
 
 def energy(p, b):
     return mech.kinetic_energy(p, b) + mech.potential_energy(p, b)
 
 
-def cartesian_energy_drift(p, T, max_step=1e-3, order=0, kernel="numpy"):
+def cartesian_energy_drift(it, p, T):
     """max |E(t) - E(0)| / |E(0)| over [0, T] with zero inputs."""
-    it = CartesianIntegrator(p, order=order, max_step=max_step, kernel=kernel)
     it.load(to_bodies(p, excited_state(p)))
     u = Inputs.zero(p.n)
     E0 = energy(p, it.bodies())
@@ -32,29 +44,27 @@ def cartesian_energy_drift(p, T, max_step=1e-3, order=0, kernel="numpy"):
     return worst / abs(E0), it.order
 
 
-@pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("k, bound", [(1e3, 1e-8), (PlantParams().k, 1e-6)])
-def test_energy_conserved_without_damping(k, bound, kernel):
+def test_energy_conserved_without_damping(cartesian, k, bound):
     p = PlantParams.paper(k=k, c=0.0)
-    drift, order = cartesian_energy_drift(p, 5.0, kernel=kernel)
+    drift, order = cartesian_energy_drift(cartesian("native", p), p, 5.0)
     assert order == 4  # c = 0: the automatic choice is the fourth-order composition
     assert drift < bound
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_energy_error_falls_at_the_integrators_order(kernel):
+def test_energy_error_falls_at_the_integrators_order(cartesian, kernel):
     p = PlantParams.paper(k=1e3, c=0.0)
     for order in (2, 4):
-        e1, _ = cartesian_energy_drift(p, 1.0, max_step=1e-3, order=order, kernel=kernel)
-        e2, _ = cartesian_energy_drift(p, 1.0, max_step=5e-4, order=order, kernel=kernel)
+        e1, _ = cartesian_energy_drift(cartesian(kernel, p, order, 1e-3), p, 1.0)
+        e2, _ = cartesian_energy_drift(cartesian(kernel, p, order, 5e-4), p, 1.0)
         observed = np.log2(e1 / e2)
         assert order - 0.5 < observed < order + 1.5, (order, e1, e2, observed)
 
 
-@pytest.mark.parametrize("kernel", KERNELS)
-def test_cartesian_momentum_conserved_to_round_off(kernel):
+def test_cartesian_momentum_conserved_to_round_off(cartesian):
     p = PlantParams.paper(g=0.0)        # default, damped cables
-    it = CartesianIntegrator(p, kernel=kernel)
+    it = cartesian("native", p)
     it.load(to_bodies(p, excited_state(p, seed=3)))
     P0, H0 = mech.linear_momentum(p, it.bodies()), mech.angular_momentum(p, it.bodies())
     u = Inputs.zero(p.n)
@@ -83,13 +93,12 @@ def test_coordinates_momentum_within_1e8_falling_at_rk4_order():
     assert np.log2(errs[0] / errs[1]) > 3.5, errs
 
 
-@pytest.mark.parametrize("kernel", KERNELS)
-def test_work_energy_balance_with_inputs_and_damping(kernel):
+def test_work_energy_balance_with_inputs_and_damping(cartesian):
     """E(T) - E(0) = integral of input power - integral of damper loss (trapezoid, O(h^2))."""
     p = PlantParams.paper(k=1e3, c=20.0)
     results = []
     for h in (2e-4, 1e-4):
-        it = CartesianIntegrator(p, order=4, max_step=h, kernel=kernel)
+        it = cartesian("native", p, 4, h)
         it.load(to_bodies(p, excited_state(p, seed=4)))
         b = it.bodies()
         E0 = energy(p, b)

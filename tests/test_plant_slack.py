@@ -8,13 +8,19 @@ from components.plant import mechanics as mech
 from components.plant.cartesian import CartesianIntegrator
 from components.plant.params import PlantParams
 from components.plant.state import Inputs, cable_kinematics, to_bodies
+from native_oracle import NativePlant
 from plant_cases import excited_state
 
-KERNELS = ("numpy", "native")   # the reference and the compiled kernel (tests/test_plant_native.py)
+KERNELS = ("numpy", "native")   # the reference and the C model (tests/test_plant_native.py holds them to rounding)
 
 
-def tensions_and_energy(p, steps=1000, h=1e-3, kernel="numpy"):
-    it = CartesianIntegrator(p, max_step=2.5e-4, kernel=kernel)
+@pytest.fixture
+def integrator(open_fmu):
+    return lambda kernel, p: CartesianIntegrator(p, max_step=2.5e-4) if kernel == "numpy" else \
+        NativePlant(open_fmu, p, max_step=2.5e-4)
+
+
+def tensions_and_energy(it, p, steps=1000, h=1e-3):
     it.load(to_bodies(p, excited_state(p, seed=11, stretch=0.02)))
     u = Inputs.zero(p.n)
     E0 = mech.kinetic_energy(p, it.bodies()) + mech.potential_energy(p, it.bodies())
@@ -31,27 +37,27 @@ def tensions_and_energy(p, steps=1000, h=1e-3, kernel="numpy"):
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_tension_only_cables_go_slack_without_pushing_and_conserve_energy(kernel):
+def test_tension_only_cables_go_slack_without_pushing_and_conserve_energy(integrator, kernel):
     # free fall with zero thrust and stretched, swinging cables: the cables go slack and snap taut
     bilateral = PlantParams.paper(k=1e3, c=0.0)
-    T_bi, _, slack_bi = tensions_and_energy(bilateral, kernel=kernel)
+    T_bi, _, slack_bi = tensions_and_energy(integrator(kernel, bilateral), bilateral)
     assert slack_bi and T_bi < -1.0                  # a bilateral spring pushes when compressed
-    T_to, E_err, slack = tensions_and_energy(bilateral.with_(tension_only=True), kernel=kernel)
+    tension_only = bilateral.with_(tension_only=True)
+    T_to, E_err, slack = tensions_and_energy(integrator(kernel, tension_only), tension_only)
     assert slack and T_to == 0.0 and E_err < 1e-6    # energy: the force is continuous in l
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_tension_only_damper_never_pushes(kernel):
+def test_tension_only_damper_never_pushes(integrator, kernel):
     p = PlantParams.paper(k=1e3, c=20.0, tension_only=True)
-    T_min, _, slack = tensions_and_energy(p, kernel=kernel)
+    T_min, _, slack = tensions_and_energy(integrator(kernel, p), p)
     assert slack and T_min >= 0.0
 
 
-@pytest.mark.parametrize("kernel", KERNELS)
-def test_bilateral_cable_in_compression_warns_with_cable_and_time(kernel):
+def test_bilateral_cable_in_compression_warns_with_cable_and_time():
+    """The block's warnings; the C model's are the same strings (tests/test_native_plant.py)."""
     from components.plant.block import ElasticPlant
     b = ElasticPlant()
-    b.set("kernel", kernel)
     b.set("init.load.x[3]", 2.0)
     b.set("cable.k", 1e3)
     b.set("init.cable[3].l", 0.98)          # 2 cm short: it pushes from the start
@@ -72,12 +78,11 @@ def test_bilateral_cable_in_compression_warns_with_cable_and_time(kernel):
     assert ended.startswith("Plant: cable 4 was in compression from t = 0.001 s to 0.005 s, worst tension -")
 
 
-@pytest.mark.parametrize("kernel", KERNELS)
-def test_rotation_drifting_off_so3_stops_the_run(kernel):
+def test_rotation_drifting_off_so3_stops_the_run():
+    """The block's stop; the C model's is the same (tests/test_native_plant.py test_manifold_drift_is_the_blocks_error)."""
     from components.errors import NumericalError
     from components.plant.block import ElasticPlant
     b = ElasticPlant()
-    b.set("kernel", kernel)
     b.set("init.load.x[3]", 2.0)
     b.initialize(0.0)
     b.integrator.R[2] *= 1 + 2e-6            # quadrotor 2's attitude, scaled off SO(3)
