@@ -1,7 +1,8 @@
 """The python flavour (``python -m fmus.build --flavour python``: pythonfmu around the Python blocks),
 kept as the way to change the physics in Python and still export it: every registered FMU builds,
-FMPy's validation finds nothing, and a short paper run through these FMUs is the native FMUs' run
-(to rounding: the blocks' default kernel is "native", the same C kernels through ctypes).
+FMPy's validation finds nothing, and a short paper run through these FMUs, the numpy blocks, is the
+native FMUs' run to rounding. Its `kernel` starts at "numpy", and "native" is refused naming the
+native flavour.
 
 The rest of the suite runs native FMUs; these few tests are the python flavour's own.
 """
@@ -43,8 +44,7 @@ for name in sys.argv[2:]:
 @pytest.fixture(scope="module")
 def python_fmus(tmp_path_factory):
     """Model name -> its python-flavour FMU, or why there is none. Built in subprocesses (the test
-    process never imports a build's temporary bundle), in parallel: each build compiles the kernels
-    into its bundle, seconds of compiler time per FMU."""
+    process never imports a build's temporary bundle), in parallel."""
     out = tmp_path_factory.mktemp("python_flavour")
     names = list(FMUS)
     workers = max(2, min(len(names), os.cpu_count() or 1))
@@ -90,16 +90,29 @@ def test_short_paper_run_equals_the_native_run(python_fmus, registered_fmus, tmp
     assert runs["python"].summary["warnings"] == runs["native"].summary["warnings"]
 
 
-def test_kernel_numpy_runs_in_the_python_flavour(python_fmus, open_fmu):
-    """What the native FMUs' refusal of kernel = "numpy" points to: here it runs, and agrees with the
-    C kernel to rounding."""
+NATIVE_REFUSED = ('parameter \'kernel\': a python-flavour FMU computes with its Python block only; for kernel = '
+                  '"native" build the native flavour (python -m fmus.build --flavour native)')
+
+
+def test_kernel_numpy_runs_in_the_python_flavour(python_fmus, registered_fmus, open_fmu):
+    """What the native FMUs' refusal of kernel = "numpy" points to: here it is the start value and
+    runs, and agrees with the native FMU's C model to rounding; "native" is refused, naming the
+    flavour that has it."""
     fmu = built(python_fmus, "Plant")
+    assert open_fmu(fmu, "start").vars["kernel"].start == "numpy"
     outputs = {}
-    for kernel in ("numpy", "native"):
-        f = open_fmu(fmu, kernel)
-        f.init(kernel=kernel)
+    for flavour, path in (("python", fmu), ("native", registered_fmus / "Plant.fmu")):
+        f = open_fmu(path, flavour)
+        f.init()
         for k in range(20):
             f.fmu.doStep(k * 0.001, 0.001)
-        outputs[kernel] = np.array(f.reals(f.outputs))
-    a, b = outputs["numpy"], outputs["native"]
+        outputs[flavour] = np.array(f.reals(f.outputs))
+    a, b = outputs["python"], outputs["native"]
     assert np.isfinite(b).all() and np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
+    f = open_fmu(fmu, "refused")
+    f.fmu.setupExperiment(startTime=0.0)
+    f.set(kernel="native")
+    f.fmu.enterInitializationMode()
+    with pytest.raises(Exception):
+        f.fmu.exitInitializationMode()
+    assert f.messages[-1][1] == f"Plant.exit_initialization_mode failed: ParameterError: {NATIVE_REFUSED}"

@@ -1,15 +1,14 @@
 """The native Plant FMU (components/native/models/plant.c around the kernel components/native/plant.c)
 against the Python block ElasticPlant, its oracle.
 
-Numbers. With kernel = "native" the block runs the same kernel on buffers it builds with numpy; the
-FMU builds them in C: the principal axes from another eigensolver (LAPACK behind numpy.linalg.eigh,
+Numbers. The block computes in numpy; the FMU builds its constants in C: the principal axes from another eigensolver (LAPACK behind numpy.linalg.eigh,
 cyclic Jacobi in C: an ulp or so apart, eigenvectors of other signs), the initial state (state.py
 to_bodies) with numpy's matmul, which goes through BLAS (its own summation order, fused
 multiply-adds on some CPUs). So the runs differ by rounding from the first output on, and are held
 to the bound tests/test_plant_native.py derives for the two kernels: C EPS (1 + KAPPA) (N + 1) of
 each output family's scale (one step may differ by a few ulp, magnified by the stiff cable's
-KAPPA = k X / T_max, and N steps add at most linearly). The same bound holds against
-kernel = "numpy". Measured over these cases, seeds 0-3: at most 7 of its 2416 units (N = 150).
+KAPPA = k X / T_max, and N steps add at most linearly). Measured over these cases, seeds 0-3: at
+most 7 of its 2416 units (N = 150).
 
 Not covered by that bound, and so not tested here: a tilted inertia with a repeated eigenvalue
 (J_Q = T diag(a, a, b) T^T). Its principal axes within the repeated plane are arbitrary and the two
@@ -38,10 +37,10 @@ from fmpy.fmi1 import FMICallException
 from components.errors import NumericalError, ParameterError
 from components.interface import mat
 from components.plant.block import ElasticPlant
-from components.plant.params import PAPER_J_L
 from fmus.build import build_one
+from native_oracle import Fmu, set_initial_state, set_inputs
 from plant_cases import excited_state, random_inputs
-from test_plant_native import C, TILT, families, params_of, plant_params, rounding_unit, set_initial_state, set_inputs, worst
+from test_plant_native import C, families, params_of, plant_params, rounding_unit, worst
 
 H = 2e-3
 STEPS = 150
@@ -54,33 +53,8 @@ def plant_fmu(tmp_path_factory) -> Path:
     return build_one("Plant", tmp_path_factory.mktemp("native_plant"))
 
 
-class Fmu:
-    """An Instance (conftest) seen through the block's set/get, so the tests' helpers drive either."""
-
-    def __init__(self, inst):
-        self.inst = inst
-        self.outputs = inst.outputs
-
-    def set(self, name, value):
-        kind = self.inst.vars[name].type
-        self.inst.set_values({name: {"Integer": int, "Boolean": bool, "String": str}.get(kind, float)(value)})
-
-    def initialize(self, t0=0.0):
-        self.inst.init(t0)
-
-    def step(self, t, h):
-        self.inst.fmu.doStep(t, h)
-
-    def row(self) -> list[float]:
-        return self.inst.reals(self.outputs)
-
-    def warnings(self) -> list[str]:
-        return [text for status, text in self.inst.messages if status == 1]
-
-
-def block(kernel="native", **prm) -> ElasticPlant:
+def block(**prm) -> ElasticPlant:
     b = ElasticPlant(4)
-    b.set("kernel", kernel)
     for k, v in prm.items():
         b.set(k, v)
     return b
@@ -98,17 +72,6 @@ def block_row(b) -> list[float]:
 
 
 # -- numbers --------------------------------------------------------------------------------------
-
-TILTED_J_Q = np.diag([0.005, 0.006, 0.012])     # distinct eigenvalues: principal axes defined
-
-
-def case_parameters(case) -> dict:
-    prm = params_of(case)
-    if case.get("tilted"):
-        prm.update(zip(mat("J_L"), (TILT @ PAPER_J_L @ TILT.T).ravel().tolist()))
-        prm.update(zip(mat("J_Q"), (TILT.T @ TILTED_J_Q @ TILT).ravel().tolist()))
-    return prm
-
 
 def run(target, row, prm, state, seed, n=4) -> np.ndarray:
     """Outputs after initialisation and after each of STEPS steps under random inputs near hover."""
@@ -136,20 +99,16 @@ CASES = [dict(eps=0.01), dict(eps=0.1, order=2), dict(eps=0.001, tension_only=Tr
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()))
 def test_outputs_equal_the_blocks_to_rounding(plant_fmu, open_fmu, case):
-    prm = case_parameters(case)
+    prm = params_of(case)
     p = plant_params(prm)
     state = excited_state(p, seed=3, stretch=1e-3 if case["eps"] < 0.1 else 0.01)
     f = fmu(open_fmu, plant_fmu)
     got = run(f, f.row, prm, state, seed=3)
-    ref = {}
-    for kernel in ("native", "numpy"):
-        b = block(kernel)
-        ref[kernel] = run(b, lambda: block_row(b), prm, state, seed=3)
+    b = block()
+    A = run(b, lambda: block_row(b), prm, state, seed=3)
     assert np.all(np.isfinite(got)) and np.ptp(got[:, f.outputs.index("load.x[3]")]) > 1e-3   # it moved
-    fam = families(b)
-    for kernel, A in ref.items():
-        d, name = worst({k: (A[:, i], got[:, i]) for k, i in fam.items()}, rounding_unit(ref["numpy"], b, p))
-        assert d <= C * (STEPS + 1), (kernel, name, d)
+    d, name = worst({k: (A[:, i], got[:, i]) for k, i in families(b).items()}, rounding_unit(A, b, p))
+    assert d <= C * (STEPS + 1), (name, d)
 
 
 # -- parameter errors -----------------------------------------------------------------------------
@@ -282,8 +241,8 @@ def test_validate_reports_every_problem(validate_all):
 
 # -- run-time errors and warnings -----------------------------------------------------------------
 
-def started(open_fmu, path, kernel="native", **prm):
-    f, b = fmu(open_fmu, path, **prm), block(kernel, **prm)
+def started(open_fmu, path, **prm):
+    f, b = fmu(open_fmu, path, **prm), block(**prm)
     f.initialize(0.0)
     b.initialize(0.0)
     return f, b
@@ -295,11 +254,10 @@ def step_error(b, t, h) -> str:
     return f"NumericalError: {e.value}"
 
 
-@pytest.mark.parametrize("kernel", ["native", "numpy"])
 @pytest.mark.parametrize("inputs", [{"quad[2].f": nan}, {"quad[4].f": 12.31155, "quad[2].f": nan}, {"quad[1].M[2]": inf},
                                     {"dist.F[1]": nan}, {"dist.M[3]": -inf}], ids=str)
-def test_non_finite_input_is_the_blocks_error(plant_fmu, open_fmu, kernel, inputs):
-    f, b = started(open_fmu, plant_fmu, kernel)
+def test_non_finite_input_is_the_blocks_error(plant_fmu, open_fmu, inputs):
+    f, b = started(open_fmu, plant_fmu)
     for k in range(3):
         f.step(k * 1e-3, 1e-3)
         b.step(k * 1e-3, 1e-3)
@@ -316,10 +274,9 @@ def test_non_finite_input_at_initialisation_is_the_blocks_error(plant_fmu, open_
     assert fmu_failure(f, f.initialize, 3) == initialization_error(b)
 
 
-@pytest.mark.parametrize("kernel", ["native", "numpy"])
 @pytest.mark.parametrize("after", [0, 10])
-def test_diverging_state_is_the_blocks_error(plant_fmu, open_fmu, kernel, after):
-    f, b = started(open_fmu, plant_fmu, kernel)
+def test_diverging_state_is_the_blocks_error(plant_fmu, open_fmu, after):
+    f, b = started(open_fmu, plant_fmu)
     for k in range(after):
         f.step(k * 1e-3, 1e-3)
         b.step(k * 1e-3, 1e-3)
@@ -332,7 +289,7 @@ def test_diverging_state_is_the_blocks_error(plant_fmu, open_fmu, kernel, after)
 
 
 def state_offset(f: Fmu, blob: bytes) -> int:
-    """Where the kernel's state buffer (x_L, v_L, x_Q, v_Q, R, Pi) starts in a serialized FMU state:
+    """Where the kernel's state (PlantState: x_L, v_L, x_Q, v_Q, R, Pi) starts in a serialized FMU state:
     at the published load.x, load.v and quad[1].x, which are its first nine numbers (and are not
     next to each other among the published values)."""
     names = [f"{body}.{v}[{i}]" for body, v in (("load", "x"), ("load", "v"), ("quad[1]", "x")) for i in (1, 2, 3)]
@@ -364,11 +321,10 @@ def test_manifold_drift_is_the_blocks_error(plant_fmu, open_fmu, body):
     assert msg == step_error(b, 0.005, 1e-3) and "left its manifold by 4e-06 (> 1e-06) at t = 0.006 s" in msg
 
 
-@pytest.mark.parametrize("kernel", ["native", "numpy"])
-def test_compression_warnings_are_the_blocks(plant_fmu, open_fmu, kernel):
+def test_compression_warnings_are_the_blocks(plant_fmu, open_fmu):
     """A stiff-enough cable started short pushes: a warning each time a cable enters compression."""
     prm = {"cable.k": 1e3, "init.cable[3].l": 0.98}
-    f, b = started(open_fmu, plant_fmu, kernel, **prm)
+    f, b = started(open_fmu, plant_fmu, **prm)
     said = b.drain_warnings()
     for k in range(100):
         f.step(k * 1e-3, 1e-3)

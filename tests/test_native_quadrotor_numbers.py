@@ -14,11 +14,11 @@ import pytest
 
 from fmus.build import build_one
 from fmus.registry import model_name
-from native_oracle import assert_refused_alike, fmu_error, initializing, oracle
+from native_oracle import Fmu, assert_refused_alike, fmu_error, initializing, oracle
 from plant_cases import excited_state
 from test_control_load_native import RTOL, random_inputs
 from test_native_load_controller import NATIVE_RTOL, STEP, worst
-from test_native_plant import STEPS, Fmu, run
+from test_native_plant import STEPS, run
 from test_native_plant_reduced import (EPS, MOVING, POLAR, deviation, kappa, run_block, run_fmu, start_fmu,
                                        swaying)
 from test_plant_native import C, families, params_of, plant_params, rounding_unit, set_initial_state
@@ -48,12 +48,10 @@ def test_plant_outputs_equal_the_blocks_to_rounding(fmu_of, open_fmu, n):
     f = Fmu(open_fmu(fmu_of(name)))
     got = run(f, f.row, prm, state, seed=3, n=n)
     assert np.all(np.isfinite(got)) and np.ptp(got[:, f.outputs.index("load.x[3]")]) > 1e-3   # it moved
-    for kernel in ("native", "numpy"):
-        b = oracle(name, kernel)
-        ref = run(b, lambda: [b.get(v.name) for v in b.interface.of("output")], prm, state, seed=3, n=n)
-        units, family = worst_units({k: (ref[:, i], got[:, i]) for k, i in families(b).items()},
-                                    rounding_unit(ref, b, p))
-        assert units <= C * (STEPS + 1), (kernel, family, units)
+    b = oracle(name, "numpy")
+    ref = run(b, lambda: [b.get(v.name) for v in b.interface.of("output")], prm, state, seed=3, n=n)
+    units, family = worst_units({k: (ref[:, i], got[:, i]) for k, i in families(b).items()}, rounding_unit(ref, b, p))
+    assert units <= C * (STEPS + 1), (family, units)
 
 
 @pytest.mark.parametrize("n", NUMBERS)

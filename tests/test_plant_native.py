@@ -1,4 +1,5 @@
-"""The compiled plant kernel (components/native/plant.c) against the numpy reference (cartesian.py).
+"""The Plant's C model (components/native/models/plant.c around the kernel components/native/plant.c,
+its cached native FMU run in this process) against the numpy reference (block.py, cartesian.py).
 
 Tolerance, from where the two differ: they evaluate the same formulas, but in other summation
 orders (numpy's BLAS may also fuse multiply-adds, and its sin/cos may differ from libm's by an ulp),
@@ -27,12 +28,12 @@ import pytest
 
 from components.errors import NumericalError, ParameterError
 from components.interface import mat, vec
-from components.plant import native_kernel
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.cartesian import CartesianIntegrator
 from components.manifold import expm_so3
-from components.plant.params import DEFAULT_J_Q, PAPER_J_L, PlantParams, cable_from_eps
+from components.plant.params import PAPER_J_L, PlantParams, cable_from_eps
 from components.plant.state import Inputs, to_bodies
+from native_oracle import Fmu, NativePlant, plant_fmu, set_initial_state, set_inputs
 from plant_cases import excited_state, random_inputs, smooth_inputs
 
 EPS = 2.0**-52
@@ -45,9 +46,13 @@ def cable(eps, damped=True):
     return k, (c if damped else 0.0)
 
 
-# inertias whose principal axes are not the body axes (the kernel's V_L, V_Q are then no permutations)
+# inertias whose principal axes are not the body axes (the kernel's V_L, V_Q are then no permutations),
+# with distinct eigenvalues: within a repeated one's plane the principal axes are arbitrary, and
+# the C model's eigensolver and numpy's pick different ones (tests/test_native_plant.py says why
+# that is not rounding)
 TILT = expm_so3(np.array([0.3, -0.5, 0.7]))
-TILTED = {"J_L": TILT @ PAPER_J_L @ TILT.T, "J_Q": TILT.T @ DEFAULT_J_Q @ TILT}
+TILTED_J_Q = np.diag([0.005, 0.006, 0.012])
+TILTED = {"J_L": TILT @ PAPER_J_L @ TILT.T, "J_Q": TILT.T @ TILTED_J_Q @ TILT}
 
 
 def params_of(case) -> dict:
@@ -67,35 +72,8 @@ def plant_params(prm, n=4) -> PlantParams:
     return PlantParams.paper(n, k=prm["cable.k"], c=prm["cable.c"], tension_only=prm["cable.tension_only"], **kw)
 
 
-def set_initial_state(block, s) -> None:
-    """A CoordState as the block's init.* parameters."""
-    named = {"init.load.x": s.x_L, "init.load.v": s.v_L, "init.load.Omega": s.Omega_L}
-    values = {k: x for name, a in named.items() for k, x in zip(vec(name), a)}
-    values.update(zip(mat("init.load.R"), s.R_L.ravel()))
-    for j in range(len(s.l)):
-        c = f"init.cable[{j + 1}]"
-        values.update(zip(vec(f"{c}.q"), s.q[j]))
-        values.update(zip(vec(f"{c}.omega"), s.omega[j]))
-        values.update({f"{c}.l": s.l[j], f"{c}.dl": s.dl[j]})
-        values.update(zip(mat(f"init.quad[{j + 1}].R"), s.R_Q[j].ravel()))
-        values.update(zip(vec(f"init.quad[{j + 1}].Omega"), s.Omega_Q[j]))
-    for k, x in values.items():
-        block.set(k, float(x))
-
-
-def set_inputs(block, u: Inputs) -> None:
-    for j in range(len(u.f)):
-        block.set(f"quad[{j + 1}].f", float(u.f[j]))
-        for i in range(3):
-            block.set(f"quad[{j + 1}].M[{i + 1}]", float(u.M[j, i]))
-    for i in range(3):
-        block.set(f"dist.F[{i + 1}]", float(u.F_d[i]))
-        block.set(f"dist.M[{i + 1}]", float(u.M_d[i]))
-
-
-def make(kernel, prm, state=None, u0=None, n=4) -> ElasticPlant:
-    b = ElasticPlant(n)
-    b.set("kernel", kernel)
+def make(b, prm, state=None, u0=None):
+    """The block (or the C model, an Fmu) b with these parameters, initial state and inputs, initialised."""
     b.set("init.load.x[3]", 2.0)
     for k, v in prm.items():
         b.set(k, v)
@@ -108,14 +86,16 @@ def make(kernel, prm, state=None, u0=None, n=4) -> ElasticPlant:
 
 
 def outputs(block) -> list[float]:
+    if isinstance(block, Fmu):
+        return block.row()
     return [block.get(v.name) for v in block.interface.of("output")]
 
 
-def run_pair(prm, state, inputs, steps, h=H, n=4):
-    """numpy and native blocks from the same state under the same inputs: outputs per step (row 0:
-    after initialisation), and the two blocks."""
+def run_pair(open_fmu, prm, state, inputs, steps, h=H, n=4):
+    """The numpy block and the C model from the same state under the same inputs: outputs per step
+    (row 0: after initialisation), and the two."""
     u = inputs(0)
-    a, b = make("numpy", prm, state, u, n), make("native", prm, state, u, n)
+    a, b = make(ElasticPlant(n), prm, state, u), make(plant_fmu(open_fmu, n), prm, state, u)
     A, B = [outputs(a)], [outputs(b)]
     for i in range(steps):
         for blk in (a, b):
@@ -176,44 +156,40 @@ def random_case_inputs(p, seed):
     return lambda i: random_inputs(p, rng)
 
 
-def case_runs(case, seeds, steps):
+def case_runs(open_fmu, case, seeds, steps):
     """run_pair from each seed's random state under random inputs: (seed, A, B, a, b, p)."""
     prm, n = params_of(case), case.get("n", 4)
     p = plant_params(prm, n)
     for seed in seeds:
         s = excited_state(p, seed=seed, stretch=1e-3 if case["eps"] < 0.1 else 0.01)
-        yield (seed, *run_pair(prm, s, random_case_inputs(p, seed), steps, n=n), p)
+        yield (seed, *run_pair(open_fmu, prm, s, random_case_inputs(p, seed), steps, n=n), p)
 
 
 @pytest.mark.parametrize("case", CASES, ids=label)
-def test_first_step_from_random_states_matches_numpy(case):
+def test_first_step_from_random_states_matches_numpy(open_fmu, case):
     """Initialisation (publish alone) and one step, from 8 random swinging, spinning, stretched states."""
-    for seed, A, B, a, b, p in case_runs(case, range(8), 1):
+    for seed, A, B, a, b, p in case_runs(open_fmu, case, range(8), 1):
         d, name = deviation(A, B, a, p)
         assert d <= C * 2, (seed, name, d)     # N + 1 = 2
         if not case.get("tilted"):   # the attitudes do not feel the cables, and V_Q = I: the same operations
-            np.testing.assert_array_equal(A[:, families(a)["quad.R"]], B[:, families(b)["quad.R"]])
+            np.testing.assert_array_equal(A[:, families(a)["quad.R"]], B[:, families(a)["quad.R"]])
 
 
 @pytest.mark.parametrize("case", CASES, ids=label)
-def test_300_steps_match_numpy(case):
-    for seed, A, B, a, b, p in case_runs(case, range(2), 300):
+def test_300_steps_match_numpy(open_fmu, case):
+    for seed, A, B, a, b, p in case_runs(open_fmu, case, range(2), 300):
         d, name = deviation(A, B, a, p)
         assert d <= C * 301, (seed, name, d)
-        # the hidden state (principal frames, body angular momenta) too, not only what is published
-        hidden = {k: (np.array(x), np.array(b.integrator.hidden()[k])) for k, x in a.integrator.hidden().items()}
-        d, name = worst(hidden, rounding_unit(A, a, p))
-        assert d <= C * 301, (seed, name, d)
 
 
-def test_slack_cables_with_dampers_re_solve_like_numpy():
+def test_slack_cables_with_dampers_re_solve_like_numpy(open_fmu):
     """Tension-only cables, stretched 2 cm, no thrust: the cables go slack and snap taut, and a damper
     that would push makes the implicit kick solve again without that cable (188 times in 300 steps
     of the numpy run); numpy's and the kernel's choices must be the same."""
     prm = {"cable.k": 1e3, "cable.c": 20.0, "cable.tension_only": True, "integrator.max_step": 2.5e-4}
     p = plant_params(prm)
     s = excited_state(p, seed=11, stretch=0.02)
-    A, B, a, b = run_pair(prm, s, lambda i: Inputs.zero(p.n), 300)
+    A, B, a, b = run_pair(open_fmu, prm, s, lambda i: Inputs.zero(p.n), 300)
     fam = families(a)
     assert (A[:, fam["cable.l"]] < p.L).any() and (A[:, fam["cable.tension"]] == 0).any()   # slack seen
     d, name = deviation(A, B, a, p)
@@ -221,16 +197,22 @@ def test_slack_cables_with_dampers_re_solve_like_numpy():
     np.testing.assert_array_equal(A[:, fam["cable.tension"]] == 0, B[:, fam["cable.tension"]] == 0)
 
 
-def test_undamped_slack_cables_diverge_no_faster_than_rounding_does():
+def flat_bodies(it) -> np.ndarray:
+    """Positions, velocities, attitudes and body rates of an integrator (or the C model), as one array."""
+    b = it.bodies()
+    return np.concatenate([np.ravel(x) for x in (b.x_L, b.v_L, b.R_L, b.Omega_L, b.x_Q, b.v_Q, b.R_Q, b.Omega_Q)])
+
+
+def test_undamped_slack_cables_diverge_no_faster_than_rounding_does(open_fmu):
     """Undamped stiff slack cables (eps = 0.001, c = 0) snap taut and amplify any rounding
-    exponentially. The kernel is held to the reference's own sensitivity: the numpy run from the
+    exponentially. The C model is held to the reference's own sensitivity: the numpy run from the
     start state with every component moved by 4 ulp. Measured over seeds 0-5, 300 steps:
     |native - numpy| / |numpy' - numpy| <= 2.4 (0.6 s; the gap reaches 1e-2 m by then)."""
     k, _ = cable(0.001)
     p = PlantParams.paper(k=k, c=0.0, tension_only=True)
     for seed in (0, 5):
         s = to_bodies(p, excited_state(p, seed=seed, stretch=1e-3))
-        ref, moved, nat = (CartesianIntegrator(p, kernel=kk) for kk in ("numpy", "numpy", "native"))
+        ref, moved, nat = CartesianIntegrator(p), CartesianIntegrator(p), NativePlant(open_fmu, p)
         for it in (ref, moved, nat):
             it.load(s)
         moved.state *= 1 + 4 * EPS * np.random.default_rng(99 + seed).choice([-1.0, 1.0], moved.state.size)
@@ -239,34 +221,36 @@ def test_undamped_slack_cables_diverge_no_faster_than_rounding_does():
             u = random_inputs(p, rng)
             for it in (ref, moved, nat):
                 it.step(u, H)
-        d_self, d_nat = np.abs(moved.state - ref.state).max(), np.abs(nat.state - ref.state).max()
+        r = flat_bodies(ref)
+        d_self, d_nat = np.abs(flat_bodies(moved) - r).max(), np.abs(flat_bodies(nat) - r).max()
         assert d_self > 1e-8                    # chaos indeed: 4 ulp have grown by > 1e7
         assert d_nat <= 10 * d_self, (seed, d_nat, d_self)
 
 
 @pytest.mark.parametrize("order", [2, 4])
-def test_integrator_kernels_agree_directly_and_native_keeps_momentum(order):
-    """CartesianIntegrator alone (no block): the same state after 200 steps, and the native step
-    conserves linear and angular momentum to round-off as the numpy one does."""
+def test_integrator_and_c_model_agree_directly_and_native_keeps_momentum(open_fmu, order):
+    """CartesianIntegrator alone (no block) and the C model: the same bodies after 200 steps, and the
+    C model's step conserves linear and angular momentum to round-off as the numpy one does."""
     from components.plant import mechanics as mech
     p = PlantParams.paper(g=0.0)
     s = to_bodies(p, excited_state(p, seed=3))
-    a, b = CartesianIntegrator(p, order=order), CartesianIntegrator(p, order=order, kernel="native")
+    a, b = CartesianIntegrator(p, order=order), NativePlant(open_fmu, p, order=order)
     a.load(s)
     b.load(s)
     P0, H0 = mech.linear_momentum(p, b.bodies()), mech.angular_momentum(p, b.bodies())
     for _ in range(200):
         a.step(Inputs.zero(p.n), H)
         b.step(Inputs.zero(p.n), H)
-    assert np.abs(a.state - b.state).max() <= 1e-12 * np.abs(a.state).max()
+    x, y = flat_bodies(a), flat_bodies(b)
+    assert np.abs(x - y).max() <= 1e-12 * np.abs(x).max()
     assert np.linalg.norm(mech.linear_momentum(p, b.bodies()) - P0) < 1e-10 * np.linalg.norm(P0)
     assert np.linalg.norm(mech.angular_momentum(p, b.bodies()) - H0) < 1e-10 * np.linalg.norm(H0)
 
 
-# -- errors: the same exceptions and messages as numpy ------------------------------------------
+# -- errors of the block (the C model's are the block's strings: tests/test_native_plant.py) -----
 
-def both(prm=None):
-    return [make(kernel, prm or {}) for kernel in ("numpy", "native")]
+def numpy_block(prm=None):
+    return make(ElasticPlant(), prm or {})
 
 
 def error_of(block, t, h=1e-3):
@@ -277,71 +261,22 @@ def error_of(block, t, h=1e-3):
 
 @pytest.mark.parametrize("name, value", [("quad[2].f", math.nan), ("dist.M[3]", -math.inf), ("quad[1].M[2]", "x"),
                                          ("quad[3].f", None)])
-def test_bad_input_is_the_same_error_and_leaves_the_state(name, value):
-    errors = []
-    for b in both():
-        before = b.integrator.state.copy()
-        b.set(name, value)
-        errors.append(error_of(b, 0.0))
-        np.testing.assert_array_equal(b.integrator.state, before)
-    assert errors[0] == errors[1] and errors[0][0] is NumericalError, errors
+def test_bad_input_is_a_numerical_error_and_leaves_the_state(name, value):
+    b = numpy_block()
+    before = b.integrator.state.copy()
+    b.set(name, value)
+    assert error_of(b, 0.0)[0] is NumericalError
+    np.testing.assert_array_equal(b.integrator.state, before)
 
 
-def test_overflowing_state_is_the_same_error():
-    errors = []
-    for b in both():
-        for j in range(1, 5):
-            b.set(f"quad[{j}].f", 1e308)
-        errors.append(error_of(b, 0.0))
-    assert errors[0] == errors[1] and "state became non-finite at t = 0.001 s (load.v[1]" in errors[0][1], errors
+def test_non_finite_state_is_a_numerical_error():
+    b = numpy_block()
+    b.integrator.Pi[0, 1] = math.nan
+    kind, text = error_of(b, 0.0)
+    assert kind is NumericalError and "state became non-finite" in text
 
 
-def test_non_finite_state_is_the_same_error():
-    errors = []
-    for b in both():
-        b.integrator.Pi[0, 1] = math.nan
-        errors.append(error_of(b, 0.0))
-    assert errors[0] == errors[1] and "state became non-finite" in errors[0][1], errors
-
-
-@pytest.mark.parametrize("where", ["R[0]", "R[3]"])
-def test_manifold_drift_is_the_same_error(where):
-    errors = []
-    for b in both():
-        R = b.integrator.R
-        R[int(where[2])] *= 1 + 2e-6
-        errors.append(error_of(b, 0.0))
-    assert errors[0] == errors[1] and "left its manifold by 4e-06 (> 1e-06) at t = 0.001 s" in errors[0][1], errors
-
-
-def test_compression_warnings_are_the_same():
-    said = []
-    for b in both({"cable.k": 1e3, "init.cable[3].l": 0.98}):
-        w = b.drain_warnings()
-        for i in range(30):
-            b.step(i * 1e-3, 1e-3)
-            w += b.drain_warnings()
-        said.append(w)
-    assert said[0] == said[1] and len(said[0]) > 1 and "cable 3 in compression" in said[0][0]
-
-
-def test_kernel_failures_map_to_the_numpy_exceptions():
-    assert isinstance(native_kernel.failure(native_kernel.PLANT_SINGULAR), np.linalg.LinAlgError)
-    assert isinstance(native_kernel.failure(native_kernel.PLANT_BAD_INPUT), native_kernel.NonFiniteInput)
-    it = CartesianIntegrator(PlantParams.paper(), kernel="native")
-    it.native.prm[1] = 3.0                          # order 3: not a plant's parameters
-    with pytest.raises(RuntimeError, match="plant.c: failure code 1"):
-        it.step(Inputs.zero(4), H)
-    it.native.prm[1] = it.order
-    u = Inputs.zero(4)
-    u.f[2] = math.inf
-    before = it.state.copy()
-    with pytest.raises(native_kernel.NonFiniteInput):
-        it.step(u, H)
-    np.testing.assert_array_equal(it.state, before)
-
-
-# -- state: roll-back, kernels interchangeable, instances independent ---------------------------
+# -- state: roll-back, copies ---------------------------------------------------------------------
 
 def drive(block, k0, steps, p=PlantParams.paper()):
     rows = []
@@ -353,7 +288,7 @@ def drive(block, k0, steps, p=PlantParams.paper()):
 
 
 def test_get_state_set_state_round_trip_is_exact():
-    b = make("native", {})
+    b = numpy_block()
     drive(b, 0, 20)
     state = json.loads(json.dumps(b.get_state()))   # as an FMU serialises it
     first = drive(b, 20, 20)
@@ -364,25 +299,10 @@ def test_get_state_set_state_round_trip_is_exact():
     assert drive(fresh, 20, 20) == first
 
 
-def test_hidden_state_moves_between_kernels():
-    """hidden() has one format: a numpy state continues under the native kernel (and back) as if
-    the kernel had not changed, to rounding."""
-    a, b = make("numpy", {}), make("native", {})
-    drive(a, 0, 20)
-    b.set_state(a.get_state())
-    ref, got = np.array(drive(a, 20, 50)), np.array(drive(b, 20, 50))
-    assert np.abs(ref - got).max() <= 1e-9 * np.abs(ref).max()
-    a.set_state(b.get_state())
-    assert a.integrator.hidden() == b.integrator.hidden()
-    back, nat = np.array(drive(a, 70, 10)), np.array(drive(b, 70, 10))
-    assert np.abs(back - nat).max() <= 1e-12 * np.abs(nat).max()
-
-
-@pytest.mark.parametrize("kernel", ["numpy", "native"])
-def test_a_copied_plant_steps_apart_from_the_original(kernel):
-    """The FMU adapter deep-copies blocks: the copy's views and kernel must be its own."""
+def test_a_copied_plant_steps_apart_from_the_original():
+    """The FMU adapter deep-copies blocks: the copy's views must be its own."""
     import pickle
-    b = make(kernel, {})
+    b = numpy_block()
     drive(b, 0, 10)
     twin, thawed = copy.deepcopy(b), pickle.loads(pickle.dumps(b.integrator))
     assert np.shares_memory(twin.integrator.R, twin.integrator.state)
@@ -393,25 +313,13 @@ def test_a_copied_plant_steps_apart_from_the_original(kernel):
     assert drive(b, 10, 10) == ahead
 
 
-def test_two_native_instances_stay_independent():
-    """Interleaved steps of two plants with other masses give what each gives alone (the kernel
-    keeps no state of its own)."""
-    alone = {}
-    for m_L in (1.0, 3.0):
-        alone[m_L] = drive(make("native", {"m_L": m_L}), 0, 30)
-    pair = {m_L: make("native", {"m_L": m_L}) for m_L in (1.0, 3.0)}
-    rows = {m_L: [] for m_L in pair}
-    for k in range(30):
-        for m_L, blk in pair.items():
-            rows[m_L] += drive(blk, k, 1)
-    assert rows == alone and alone[1.0] != alone[3.0]
-
-
 # -- the parameter --------------------------------------------------------------------------------
 
 def test_kernel_parameter_is_checked_and_reduced_plant_is_numpy_only():
+    b = ElasticPlant()
+    b.set("kernel", "fortran")
     with pytest.raises(ParameterError, match="kernel"):
-        make("fortran", {})
+        make(b, {})
     r = ReducedPlant()
     assert r.values["kernel"] == "numpy"
     r.initialize(0.0)
