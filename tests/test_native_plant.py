@@ -312,7 +312,8 @@ def test_manifold_drift_is_the_blocks_error(plant_fmu, open_fmu, body):
     fm.freeFMUstate(state)
     at = state_offset(f, bytes(blob)) + 8 * (30 + 9 * body)    # R: after x_L, v_L, x_Q, v_Q (6 + 24 numbers)
     R = np.frombuffer(bytes(blob[at:at + 72]), dtype=float)
-    np.testing.assert_array_equal(R, b.integrator.R[body].ravel())
+    # the block's R to rounding (C EPS (N + 1), N = 5 steps; attitudes of size 1): it is R that was found
+    assert np.abs(R - b.integrator.R[body].ravel()).max() <= C * np.finfo(float).eps * 6
     blob[at:at + 72] = (R * (1 + 2e-6)).tobytes()
     fm.setFMUstate(state := fm.deSerializeFMUstate(bytes(blob)))
     fm.freeFMUstate(state)
