@@ -88,11 +88,11 @@ def test_fmu_alone_in_fmpy_reproduces_the_block(controller_fmus, open_fmu, name)
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
 
 
-def test_native_kernels_need_no_file_after_loading(tmp_path):
+def test_python_flavour_needs_no_file_after_loading(tmp_path):
     """The python flavour: FMPy's simulate_fmu deletes its extraction folder after each run while
-    Python keeps the FMU's modules: a second run on the native kernel, after one on the numpy kernel
-    (which needed no library), must not look for the deleted files (components/control/kernels.py
-    loads the libraries at import). In a fresh process, so that no earlier test has loaded them."""
+    Python keeps the FMU's modules: a second run must not look for the deleted files. Its `kernel` is
+    "numpy" (the blocks are all it contains); "native" is refused. In a fresh process, so that no
+    earlier test has loaded the modules."""
     import os
     import subprocess
     import sys
@@ -104,13 +104,17 @@ def test_native_kernels_need_no_file_after_loading(tmp_path):
         from fmpy import simulate_fmu
         for name in ("Reference", "AttitudeController"):
             path = {str(python_fmus["Reference"].parent)!r} + "/" + name + ".fmu"
-            for kernel in ("numpy", "native"):
-                simulate_fmu(path, stop_time=0.01, output_interval=0.002, start_values={{"kernel": kernel}})
-                print(name, kernel, flush=True)
+            for kernel in ("numpy", "numpy", "native"):
+                try:
+                    simulate_fmu(path, stop_time=0.01, output_interval=0.002, start_values={{"kernel": kernel}})
+                    print(name, kernel, flush=True)
+                except Exception:
+                    print(name, kernel, "refused", flush=True)
         os._exit(0)   # skip interpreter teardown: pythonfmu's known abort there (test_fmu_adapter.py)
     """)
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
                        env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
     assert r.returncode == 0, r.stdout + r.stderr
-    assert r.stdout.split() == ["Reference", "numpy", "Reference", "native",
-                                "AttitudeController", "numpy", "AttitudeController", "native"]
+    assert r.stdout.split() == ["Reference", "numpy", "Reference", "numpy", "Reference", "native", "refused",
+                                "AttitudeController", "numpy", "AttitudeController", "numpy",
+                                "AttitudeController", "native", "refused"]

@@ -61,8 +61,10 @@ def test_fmpy_validate_finds_no_problem(plant_fmus, name):
     assert validate_fmu(str(plant_fmus[name])) == []
 
 
-@pytest.mark.parametrize("name", PLANTS)
+@pytest.mark.parametrize("name", ["PlantReduced"])
 def test_fmu_reproduces_the_block(plant_fmus, open_fmu, name):
+    """Plant's C model differs from its numpy block by the stiff cable's magnified rounding: held to
+    the bound derived for it in tests/test_native_plant.py (test_outputs_equal_the_blocks_to_rounding)."""
     block = registry.make_block(name)  # ImportError here while components/plant/block.py is missing
     inst = open_fmu(plant_fmus[name])
     start(inst, block)
@@ -90,21 +92,23 @@ def test_serialized_state_roll_back_is_exact(plant_fmus, open_fmu, name):
 
 
 def test_two_plant_instances_in_one_process_stay_independent(plant_fmus, open_fmu):
-    """Different masses, interleaved steps: each matches its own block run."""
-    heavy, light = open_fmu(plant_fmus["Plant"], "heavy"), open_fmu(plant_fmus["Plant"], "light")
-    blocks = {}
-    for inst, m_L in ((heavy, 3.0), (light, 1.0)):
-        b = registry.make_block("Plant")
-        b.set("m_L", m_L)
+    """Different masses, interleaved steps: each gives the bits of an instance run alone."""
+    iface = registry.make_block("Plant").interface
+    alone = {}
+    for m_L in (3.0, 1.0):
+        inst = open_fmu(plant_fmus["Plant"], f"alone{m_L}")
         inst.set(m_L=m_L)
-        start(inst, b)
-        blocks[inst] = b
-    outs = [v.name for v in blocks[heavy].interface.of("output")]
+        start(inst, registry.make_block("Plant"))
+        alone[m_L] = run_fmu(inst, iface, 0, 50)
+    pair = {m_L: open_fmu(plant_fmus["Plant"], f"pair{m_L}") for m_L in alone}
+    for m_L, inst in pair.items():
+        inst.set(m_L=m_L)
+        start(inst, registry.make_block("Plant"))
+    rows = {m_L: [] for m_L in pair}
     for k in range(50):
-        for inst in (heavy, light):
-            got = run_fmu(inst, blocks[inst].interface, k, 1)
-            assert got == run_block(blocks[inst], k, 1)
-    assert heavy.reals(outs) != light.reals(outs)
+        for m_L, inst in pair.items():
+            rows[m_L] += run_fmu(inst, iface, k, 1)
+    assert rows == alone and alone[3.0] != alone[1.0]
 
 
 def test_variable_docs_are_generated_from_the_interfaces():
