@@ -87,3 +87,14 @@ def variables(names: Sequence[str], causality: str, starts: Iterable, unit: str,
               description: str, type: str = "Real") -> list[Variable]:
     """One Variable per name, sharing unit and description."""
     return [Variable(n, causality, s, unit, description, type) for n, s in zip(names, starts, strict=True)]
+
+
+# The implementation a backend runs for an instance (the blocks themselves are the numpy one)
+KERNELS = ("native", "numpy")
+KERNEL_DOC = ("which implementation computes the steps: 'native' (compiled C, components/native/) or "
+              "'numpy' (the reference implementation; same results to rounding)")
+
+
+def kernel_variable(default: str = "native") -> Variable:
+    """The `kernel` parameter: read by the backends when they set an instance up, never by a block."""
+    return Variable("kernel", "parameter", default, "", KERNEL_DOC, "String")

@@ -62,11 +62,12 @@ register("ToyGain", "components.toys:Gain", native=NativeModel("toys", ("TOY_GAI
 register("ToyFaulty", "components.toys:Faulty", native=NativeModel("toys", ("TOY_FAULTY",)))
 register("Plant", "components.plant.block:ElasticPlant", {"n": 4}, NativeModel("plant", (), ("plant.c", *SHARED)))
 register("PlantReduced", "components.plant.block:ReducedPlant", {"n": 4}, NativeModel("plant_reduced", (), SHARED))
-register("Reference", "components.control.reference:Reference", native=NativeModel("reference", (), ("reference.c", *SHARED)))
+register("Reference", "components.control.reference:Reference",
+         native=NativeModel("reference", (), ("models/trajectory.c", *SHARED)))
 register("LoadController", "components.control.load_block:LoadController", {"n": 4},
-         NativeModel("load_controller", (), ("load.c", *SHARED)))
+         NativeModel("load_controller", (), ("models/load_law.c", *SHARED)))
 register("AttitudeController", "components.control.attitude:AttitudeController",
-         native=NativeModel("attitude_controller", (), ("attitude.c", *SHARED)))
+         native=NativeModel("attitude_controller", (), ("models/attitude_law.c", *SHARED)))
 register("Disturbance", "components.control.disturbance:Disturbance", native=NativeModel("disturbance"))
 
 QUADROTOR_MODELS = ("Plant", "PlantReduced", "LoadController")

@@ -13,26 +13,24 @@ starts every connector at 0.0): the outputs are then the law's for the quadrotor
 attitude and not turning (f = u . b3_d, no moment but the desired rates' feedforward), with one
 warning (Block.not_yet_valid). NaN or Inf is always an error.
 
-Parameter `kernel`: "native" (default) runs the step in C (components/native/attitude.c, through
-attitude_native.py: the law, the differentiator, the finiteness and rotation checks); "numpy" runs
-AttitudeLaw below, the reference implementation. They agree to rounding (tests/test_control_attitude_native.py).
+This block is the numpy implementation, the reference. Its C twin is the AttitudeController model
+(components/native/models/attitude_controller.c around attitude_law.c: the law, the differentiator,
+the finiteness and rotation checks), which the backends run unless `kernel` = "numpy"; the two
+agree to rounding (tests/test_native_attitude_controller.py).
 """
 from __future__ import annotations
 
 import math
-import operator
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .. import native
 from ..block import Block
 from ..errors import NumericalError, ParameterError
-from ..interface import Interface, Variable, mat, variables, vec
+from ..interface import Interface, Variable, kernel_variable, mat, variables, vec
 from ..manifold import E3, cross, hat, manifold_problem, normalize, vee
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
-from .attitude_native import NONFINITE, OFF_MANIFOLD, AttitudeKernel, memory_dict
 
 PARALLEL_TOL = 1e-6    # |b3 x b1| below this: the heading gives no b2 (see desired_attitude)
 
@@ -153,7 +151,7 @@ def attitude_interface() -> Interface:
     params = [plant[x] for x in mat("J_Q")]
     params += [Variable(k, "parameter", getattr(d, k), *PARAM_DOC[k]) for k in PARAM_DOC]
     params += variables(vec("b1"), "parameter", list(d.b1), "1", "desired heading: body x axis projected on the plane normal to u")
-    params.append(native.kernel_variable())
+    params.append(kernel_variable())
     inputs = variables(vec("u"), "input", [0.0, 0.0, 0.0], "N", "desired thrust vector (inertial frame)")
     inputs += [replace(plant[x], name=x.replace("quad[1]", "quad"), causality="input")
                for x in mat("quad[1].R") + vec("quad[1].Omega")]
@@ -177,8 +175,6 @@ class AttitudeController(Block):
     interface = attitude_interface()
     _U, _R, _OMEGA = vec("u"), mat("quad.R"), vec("quad.Omega")
     _OUT = tuple((name, vec("quad.M" if name == "M" else name)) for name in ("M", "e_R", "e_Omega", "b3_d"))
-    _READ = operator.itemgetter(*_U, *_R, *_OMEGA)                      # the native kernel's inputs, in order
-    _OUT_NAMES = ("quad.f", *(x for _, names in _OUT for x in names))   # and its outputs
     _FALLBACK = "the outputs are those for the quadrotor at its desired attitude, not turning,"
 
     def params(self) -> AttitudeParams:
@@ -188,14 +184,11 @@ class AttitudeController(Block):
         return AttitudeParams(J_Q=J, b1=tuple(self.param_vector(vec("b1"))), **kw)
 
     def build(self) -> None:
-        """The law, and for kernel = "native" its compiled kernel (else None)."""
         self._law = AttitudeLaw(self.params())
-        kernel = native.check_kernel(self.values["kernel"])
-        self._kernel = AttitudeKernel(self._law.a, self._law.b1, PARALLEL_TOL) if kernel == "native" else None
 
     def setup(self, start_time: float) -> None:
         self.build()
-        self._before = self._mem = AttitudeLaw.initial_memory()    # the numpy kernel's; the C one has its own
+        self._before = self._mem = AttitudeLaw.initial_memory()
         self._clock = float(start_time)
         self.evaluate()
 
@@ -204,8 +197,6 @@ class AttitudeController(Block):
         self.evaluate()
 
     def evaluate(self) -> None:
-        if self._kernel is not None:
-            return self.evaluate_native()
         v, t = self.values, self._clock
         u = np.array([v[k] for k in self._U], dtype=float)
         R = np.array([v[k] for k in self._R], dtype=float).reshape(3, 3)
@@ -222,21 +213,6 @@ class AttitudeController(Block):
         for name, names in self._OUT:
             v.update(zip(names, out[name].tolist()))
 
-    def evaluate_native(self) -> None:
-        """evaluate in C: one call unless quad.R is flagged, then numpy's manifold_problem decides."""
-        k, t = self._kernel, self._clock
-        k.inputs[0] = t
-        k.inputs[1:] = self._READ(self.values)
-        code = k.step()
-        if code == NONFINITE:
-            raise self.non_finite(t)
-        if code == OFF_MANIFOLD:
-            if self.attitude_not_yet_valid(k.R(), t):
-                k.at_desired()
-            else:                                   # flagged inside the margin, a rotation to numpy
-                k.law()
-        self.values.update(zip(self._OUT_NAMES, k.out.tolist()))
-
     @staticmethod
     def non_finite(t: float) -> NumericalError:
         return NumericalError(f"AttitudeController: non-finite input at t = {t:.6g} s")
@@ -247,22 +223,16 @@ class AttitudeController(Block):
         return self.not_yet_valid(problem and f"{problem} (t = {t:.6g} s)", self._FALLBACK)
 
     def memory(self) -> dict:
-        """The differentiator's memory now, as AttitudeLaw's dict (whichever kernel runs)."""
-        return self._mem if self._kernel is None else memory_dict(self._kernel.memories()[1])
+        """The differentiator's memory now, as AttitudeLaw's dict."""
+        return self._mem
 
     def hidden_state(self):
         if not self.initialized:
             return None
-        if self._kernel is None:
-            return {"before": self._before, "mem": self._mem, "clock": self._clock}
-        before, mem = self._kernel.memories()      # float64 arrays in attitude_native's layout
-        return {"before": before, "mem": mem, "clock": self._clock}
+        return {"before": self._before, "mem": self._mem, "clock": self._clock}
 
     def restore_hidden_state(self, hidden) -> None:
         if hidden is not None:
             self.build()
             self._clock = hidden["clock"]
-            if self._kernel is None:
-                self._before, self._mem = hidden["before"], hidden["mem"]
-            else:
-                self._kernel.restore(hidden["before"], hidden["mem"])
+            self._before, self._mem = hidden["before"], hidden["mem"]

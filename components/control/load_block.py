@@ -10,28 +10,24 @@ initialisation and in the first step) it is taken for a connector that no value 
 outputs for the load at rest, level, with vertical cables, on its reference (each quadrotor's
 share of the weight, zero errors). A warning says so, once (Block.not_yet_valid).
 
-Kernels (parameter `kernel`): "native" computes evaluate in components/native/load.c, checks
-included (load_native.py binds it); "numpy" is the reference implementation, LoadLaw. The rest
-command is the numpy law's for both. The two agree to rounding
-(tests/test_control_load_native.py), and give the same errors with the same messages: the C side
-only detects a failure, and the message is built here, by the numpy code's own checks.
+This block is the numpy implementation, LoadLaw, the reference. Its C twin is the LoadController
+model (components/native/models/load_controller.c around load_law.c, checks included), which the
+backends run unless `kernel` = "numpy"; the two agree to rounding and give the same errors with
+the same messages (tests/test_native_load_controller.py).
 """
 from __future__ import annotations
 
-import operator
 from dataclasses import replace
 
 import numpy as np
 
-from .. import native
 from ..block import Block
 from ..errors import NumericalError, ParameterError
-from ..interface import Interface, Variable, mat, variables, vec
+from ..interface import Interface, Variable, kernel_variable, mat, variables, vec
 from ..manifold import E3, manifold_problem
 from ..plant.interface import plant_interface
 from ..plant.params import PlantParams
 from .load import GAIN_NAMES, LoadGains, LoadLaw, LoadState, reference_series
-from .load_native import INPUT_NOT_FINITE, OFF_MANIFOLD, OK, OUTPUT_GROUPS, OUTPUT_NOT_FINITE, LoadKernel, input_names
 from .reference import POS_NAMES, RATE_NAMES, reference_outputs
 from .start_check import LIMITS, MODES, check_limits, judge, start_report
 
@@ -83,7 +79,7 @@ def load_interface(n: int = 4) -> Interface:
                            "String"))
     params += [Variable(name, "parameter", default, unit, f"start_check's limit on {what}")
                for name, default, unit, what in LIMITS]
-    params.append(native.kernel_variable())
+    params.append(kernel_variable())
     state = vec("load.x") + vec("load.v") + mat("load.R") + vec("load.Omega") + vec("load.a") + vec("load.dOmega")
     for j in range(1, n + 1):
         state += vec(f"cable[{j}].q") + vec(f"cable[{j}].omega")
@@ -119,12 +115,7 @@ class LoadController(Block):
         self._w_idx = np.array([index(w) for w in self._w])
         self._ref_idx = [(k, index(vec(f"ref.{k}"))) for k in POS_NAMES + RATE_NAMES]
         self._ref_R_idx = index(mat("ref.R"))
-        # the native kernel: inputs copied in by one itemgetter, outputs read back as one list
-        if self._inputs != input_names(n) or tuple(name for name, _ in self._out) != OUTPUT_GROUPS:
-            raise RuntimeError("LoadController: the interface's order is not components/native/load.c's")
-        self._read = operator.itemgetter(*self._inputs)
         self._out_group = [name for name, names in self._out for _ in names]
-        self._kernel = None
 
     def law(self) -> LoadLaw:
         v = self.values
@@ -143,11 +134,9 @@ class LoadController(Block):
         self.check_start()
 
     def prepare(self) -> None:
-        """The law, the native kernel if asked for (None: numpy) and the rest command, from the parameters."""
-        kernel = native.check_kernel(self.values["kernel"])
+        """The law and the rest command, from the parameters."""
         self._law = self.law()
         self._start_mode, self._start_limits = check_limits(self.values)
-        self._kernel = LoadKernel(self._law) if kernel == "native" else None
         self._rest = self.rest_command()
 
     def rest_command(self) -> dict:
@@ -218,35 +207,11 @@ class LoadController(Block):
             raise NumericalError(f"{self.interface.model_name}: ctrl.{name} is not finite")
 
     def evaluate(self) -> None:
-        if self._kernel is not None:
-            self.evaluate_native()
-            return
         s, d = self.inputs()
         if self.not_yet_valid(self.input_problem(s, d), REST):
             self.values.update(self._rest)
             return
         self.values.update(self.output_values(self._law(s, reference_series(d))))
-
-    def evaluate_native(self) -> None:
-        """evaluate in load.c: one call checks and computes; a failure is named by the numpy path's checks."""
-        k, v = self._kernel, self.values
-        try:
-            k.inp[:] = self._read(v)
-        except (TypeError, ValueError, OverflowError):   # an input that is not a number yet: numpy's conversion
-            k.inp_array[:] = self.input_array()          # (and its error)
-        rc = k.evaluate()
-        if rc == INPUT_NOT_FINITE:
-            self.check_finite(k.inp_array)
-        if rc == OFF_MANIFOLD:            # off, or near enough the limit that manifold.py decides
-            if self.not_yet_valid(self.input_problem(*self.split(k.inp_array)), REST):
-                v.update(self._rest)
-                return
-            rc = k.law()
-        if rc == OUTPUT_NOT_FINITE:
-            self.check_outputs(k.out_array)
-        if rc != OK:
-            raise RuntimeError(f"{self.interface.model_name}: components/native/load.c returned {rc} unexpectedly")
-        v.update(zip(self._all_out, k.out_array.tolist()))
 
     def restore_hidden_state(self, hidden) -> None:
         if self.initialized and not hasattr(self, "_law"):

@@ -10,8 +10,8 @@ trajectory, tracks with the per-axis MSE CONTINUOUS_MSE over 40 s, beside the pa
 With the thrusts held over each step (--sampled, any sampled controller, as in co-simulation) it
 diverges; docs/control.md has the measurements.
 
-The loop runs in C (components/native/models/ideal_loop.c: the LoadController's kernel load.c,
-the Reference's reference.c and the PlantReduced model's own dynamics, built into the build
+The loop runs in C (components/native/models/ideal_loop.c: the LoadController's kernel load_law.c,
+the Reference's trajectory.c and the PlantReduced model's own dynamics, built into the build
 cache on first use): 40 s take about a second, where the numpy IdealLoop takes minutes.
 """
 from __future__ import annotations
@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import native
-from .load import GAIN_NAMES
+from .load import GAIN_NAMES, LoadGains
 
 PAPER_GAINS = {"k_x": 600.0, "k_v": 600.0, "k_R": 600.0, "k_Omega": 600.0}   # the others: the defaults
 PAPER_START = (1.5, 2.5, 2.5)
@@ -34,7 +33,8 @@ CONTINUOUS_MSE = (0.02801, 0.03671, 0.07882)   # measured by this module with it
 STOP, STEP = 40.0, 2e-3
 COMMAND = "python -m components.control.paper_gains"
 PLANT = "PlantReduced"
-LOOP_SOURCE = Path(native.HERE) / "models" / "ideal_loop.c"
+MODELS = Path(__file__).resolve().parents[1] / "native" / "models"
+LOOP_SOURCES = ("ideal_loop.c", "load_law.c", "trajectory.c")
 MESSAGE_MAX = 2048                          # QL_MESSAGE_MAX
 
 
@@ -52,14 +52,13 @@ class LoopRun:
 
 @functools.lru_cache(maxsize=1)
 def _library() -> ctypes.CDLL:
-    from fmus.native_build import KERNEL_PREFIX, cached_library, source_files
+    from fmus.native_build import cached_library, source_files
     sources = {f: b for f, b in source_files(PLANT).items() if f != "fmi2.c"}
-    sources[LOOP_SOURCE.name] = LOOP_SOURCE.read_bytes()
-    for kernel in ("load", "reference"):
-        sources[f"{KERNEL_PREFIX}{kernel}.c"] = (native.HERE / f"{kernel}.c").read_bytes()
+    sources.update({name: (MODELS / name).read_bytes() for name in LOOP_SOURCES})
     units = [f for f in sources if f.endswith(".c") and f != "plant_reduced.c"]   # ideal_loop.c includes it
     lib = ctypes.CDLL(str(cached_library("ideal_loop", sources, units)))
-    lib.ideal_loop_run.argtypes = [ctypes.c_void_p] * 5 + [ctypes.c_char_p]
+    lib.ideal_loop_run.argtypes = ([ctypes.c_void_p] + [ctypes.c_double] * (len(GAIN_NAMES) + 2)
+                                   + [ctypes.c_long, ctypes.c_int, ctypes.c_void_p, ctypes.c_char_p])
     lib.ideal_loop_run.restype = ctypes.c_int
     return lib
 
@@ -79,23 +78,12 @@ def plant_reals(start=PAPER_START) -> np.ndarray:
     return reals
 
 
-def law_parameters(gains: dict) -> np.ndarray:
-    """load.c's parameter vector of the LoadController with its defaults and these gains."""
-    from .load_block import LoadController
-    from .load_native import parameter_vector
-    ctrl = LoadController()
-    for name, value in gains.items():
+def law_gains(gains: dict) -> LoadGains:
+    """The LoadController's default gains with these ones."""
+    for name in gains:
         if name not in GAIN_NAMES:
             raise ValueError(f"unknown gain {name!r}; gains: {', '.join(GAIN_NAMES)}")
-        ctrl.set(name, float(value))
-    return parameter_vector(ctrl.law())
-
-
-def reference_parameters() -> np.ndarray:
-    """reference.c's parameter vector of the Reference with its defaults (the paper's trajectory)."""
-    from .reference import TRAJECTORIES, Reference
-    from .reference_native import ReferenceKernel
-    return ReferenceKernel(Reference().trajectory(), TRAJECTORIES).params
+    return LoadGains(**{k: float(v) for k, v in gains.items()})
 
 
 def run_loop(stop: float = STOP, step: float = STEP, gains: dict | None = None, start=PAPER_START,
@@ -104,12 +92,13 @@ def run_loop(stop: float = STOP, step: float = STEP, gains: dict | None = None, 
     steps = round(stop / step)
     if not (step > 0 and steps >= 1 and abs(steps * step - stop) <= 1e-9 * stop):
         raise ValueError(f"stop ({stop} s) must be a whole number of steps ({step} s)")
-    arrays = [np.ascontiguousarray(a, dtype=float) for a in (
-        plant_reals(start), law_parameters({**PAPER_GAINS, **(gains or {})}), reference_parameters(),
-        [0.0, step, steps, float(sampled)])]
+    reals = np.ascontiguousarray(plant_reals(start), dtype=float)
+    k = law_gains({**PAPER_GAINS, **(gains or {})})
     e_x = np.full((steps + 1, 3), np.nan)
     message = ctypes.create_string_buffer(MESSAGE_MAX)
-    rc = _library().ideal_loop_run(*(native.pointer(a) for a in arrays), native.pointer(e_x), message)
+    # ideal_loop_run's gain arguments are LoadGains' fields, in their order
+    rc = _library().ideal_loop_run(reals.ctypes.data, *(getattr(k, name) for name in GAIN_NAMES), 0.0, step, steps,
+                                   int(sampled), e_x.ctypes.data, message)
     done = int(np.argmax(np.isnan(e_x[:, 0]))) if rc else steps + 1
     return LoopRun(np.arange(done) * step, e_x[:done], message.value.decode() if rc else None)
 

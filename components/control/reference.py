@@ -23,9 +23,10 @@ With `ramp_from_point`, x_d also starts at `ramp_from` (e.g. the load's initial 
 offset (ramp_from - path(0)) fades out as 1 - S(t/T), S(x) = 126x^5 - 420x^6 + 540x^7 - 315x^8 + 70x^9
 (first four derivatives zero at both ends), so the desired snap stays continuous.
 
-Parameter `kernel`: "native" (default) evaluates the trajectory in C (components/native/reference.c,
-through reference_native.py: the same Taylor arithmetic on scalar series); "numpy" runs
-Trajectory.evaluate, the reference implementation. They agree to rounding (tests/test_reference.py).
+This block is the numpy implementation, the reference. Its C twin is the Reference model
+(components/native/models/reference.c around trajectory.c: the same Taylor arithmetic on scalar
+series), which the backends run unless `kernel` = "numpy"; the two agree to rounding
+(tests/test_reference.py, tests/test_native_reference.py).
 """
 from __future__ import annotations
 
@@ -34,15 +35,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import native
 from ..block import Block
 from ..errors import ParameterError
-from ..interface import Interface, Variable, mat, variables, vec
+from ..interface import Interface, Variable, kernel_variable, mat, variables, vec
 from ..manifold import axis_rotation
-from .reference_native import ReferenceKernel
 from .taylor import Taylor, atan2, lift, polyval, sin_cos, stack
 
-TRAJECTORIES = ("paper", "hover", "line", "circle")      # in this order, reference.c's kinds 0-3
+TRAJECTORIES = ("paper", "hover", "line", "circle")      # in this order, trajectory.h's kinds
 HEADINGS = ("auto", "tangent", "fixed")
 ORDER = 4                                   # x_d up to snap, psi up to its fourth derivative
 _PHI = (0.0, 0.0, 0.0, 0.0, 0.0, 7.0, -14.0, 10.0, -2.5)   # integral of the smoothstep s(x)
@@ -201,7 +200,7 @@ def _interface() -> Interface:
         Variable("yaw", "parameter", d.yaw, "rad", "fixed heading, or offset to the tangent heading"),
         Variable("ramp_from_yaw", "parameter", d.ramp_from_yaw, "rad",
                  "heading = 'auto' with a smooth start: the heading it begins at (the load's initial heading)"),
-        native.kernel_variable(),
+        kernel_variable(),
     ]
     return Interface(model_name="Reference", description="Desired load trajectory with analytic derivatives.",
                      variables=tuple(p + reference_outputs()), feedthrough=False, default_step=1e-3, default_stop=40.0)
@@ -211,7 +210,6 @@ class Reference(Block):
     """No inputs: publishes the trajectory at start_time, then at t + h after each step."""
 
     interface = _interface()
-    _OUT_NAMES = tuple(v.name for v in interface.of("output"))     # reference.c writes them in this order
 
     def trajectory(self) -> Trajectory:
         v = self.values
@@ -225,10 +223,7 @@ class Reference(Block):
         return Trajectory(v["trajectory"], tuple(c), tuple(d), radius, speed, ramp, v["heading"], yaw, start, start_yaw)
 
     def build(self) -> None:
-        """The trajectory, and for kernel = "native" its compiled kernel (else None)."""
         self.traj = self.trajectory()
-        native_kernel = native.check_kernel(self.values["kernel"]) == "native"
-        self._kernel = ReferenceKernel(self.traj, TRAJECTORIES) if native_kernel else None
 
     def setup(self, start_time: float) -> None:
         self.build()
@@ -238,9 +233,6 @@ class Reference(Block):
         self.publish(t + h)
 
     def publish(self, t: float) -> None:
-        if self._kernel is not None:
-            self.values.update(zip(self._OUT_NAMES, self._kernel(t)))
-            return
         ref = self.traj.evaluate(t)
         for name in POS_NAMES + RATE_NAMES:
             self.values.update(zip(vec(f"ref.{name}"), ref[name].tolist()))

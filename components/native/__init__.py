@@ -31,22 +31,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError, QuadloadError
-from ..interface import Variable
+from ..interface import KERNELS, kernel_variable  # noqa: F401 - kernel_variable: for the plant
 
 HERE = Path(__file__).resolve().parent
 CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
 LIBS = ("-lm",)
-KERNELS = ("native", "numpy")
-KERNEL_DOC = ("which implementation computes the steps: 'native' (compiled C, components/native/) or "
-              "'numpy' (the reference implementation; same results to rounding)")
 
 
 class NativeUnavailable(QuadloadError):
     """A compiled kernel is asked for and can be neither found nor built."""
-
-
-def kernel_variable(default: str = "native") -> Variable:
-    return Variable("kernel", "parameter", default, "", KERNEL_DOC, "String")
 
 
 def check_kernel(value) -> str:

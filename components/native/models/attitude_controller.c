@@ -1,7 +1,7 @@
 /* The AttitudeController (components/control/attitude.py) as a complete C model around its kernel
-   components/native/attitude.c: the parameter checks with AttitudeParams' wording (J_Q with the
-   plant's), the kernel's buffers as attitude_native.py builds them, the clock and sample rule of
-   evaluate, and the attitude input that is not a rotation yet (Block.not_yet_valid). */
+   attitude_law.c: the parameter checks with AttitudeParams' wording (J_Q with the plant's), the
+   kernel's parameters, the clock and sample rule of evaluate, and the attitude input that is not a
+   rotation yet (Block.not_yet_valid). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -12,31 +12,10 @@
 #include "py_text.h"
 #include "vec3.h"
 
-int attitude_layout(double *sizes);
-int attitude_step(const double *p, double *state, const double *in, double *out);
-int attitude_law(const double *p, const double *state, const double *in, double *out);
-int attitude_at_desired(const double *p, const double *state, const double *in, double *out);
-
-enum { ATT_OK, ATT_NONFINITE, ATT_OFF_MANIFOLD };           /* attitude_step's answers */
-enum { N_INPUTS = 16, N_OUT = 13 };                         /* clock, u, quad.R, quad.Omega; the outputs */
-enum { P_RTOL = 8, P_PTOL, P_B1, P_J = P_B1 + 3 };          /* after the eight gains and limits */
-enum { M_B3 = 17 };
-
-#define MANIFOLD_TOL 1e-6        /* components/manifold.py: how far quad.R may be from a rotation */
-/* the kernel flags quad.R a little inside MANIFOLD_TOL and rotation_problem decides exactly
-   (attitude_native.py's ROTATION_FLAG_TOL: its sums of products and ours may round apart) */
-#define ROTATION_FLAG_TOL (MANIFOLD_TOL - 1e-12)
-#define PARALLEL_TOL 1e-6        /* attitude.py: |b3 x b1| below this gives no b2 */
-
 static const char FALLBACK[] = "the outputs are those for the quadrotor at its desired attitude, not turning,";
 
-/* attitude.py PARAM_DOC's order, the kernel's too; the first three must be > 0, the others >= 0 */
-static const char *const SCALARS[] = {"k_R", "k_Omega", "eps", "tau_d", "f_min", "f_max", "M_max", "u_min"};
-enum { N_SCALARS = 8, N_GAINS = 3 };
-
-static void scalars(const Model *m, double x[N_SCALARS]) {
-    for (int k = 0; k < N_SCALARS; k++) x[k] = QL_REALS(m)[ql_variable_named(SCALARS[k])->slot];
-}
+/* attitude.py PARAM_DOC's order, in which AttitudeParams checks them: X(name, may be 0) */
+#define SCALARS(X) X(k_R, 0) X(k_Omega, 0) X(eps, 0) X(tau_d, 1) X(f_min, 1) X(f_max, 1) X(M_max, 1) X(u_min, 1)
 
 /* -- parameters ---------------------------------------------------------------------------------- */
 
@@ -62,16 +41,19 @@ static int check_range(QlProblemFn problem, void *ctx, const char *name, double 
 
 /* AttitudeParams.__post_init__ after param_vector: gains > 0, limits >= 0, f_max above f_min, b1 not 0 */
 static int check_scalars(const Model *m, QlProblemFn problem, void *ctx) {
-    double x[N_SCALARS], f_min = m->r.f_min, f_max = m->r.f_max;
+    double f_min = m->r.f_min, f_max = m->r.f_max;
     int bad = 0;
-    scalars(m, x);
-    for (int k = 0; k < N_SCALARS; k++) bad += ql_check_finite(problem, ctx, SCALARS[k], x[k]);
+#define CHECK_FINITE_(name, zero_ok) bad += ql_check_finite(problem, ctx, #name, m->r.name);
+#define CHECK_RANGE_(name, zero_ok) bad += check_range(problem, ctx, #name, m->r.name, zero_ok);
+    SCALARS(CHECK_FINITE_)
     char name[8];
     for (int i = 0; i < 3; i++) {
         snprintf(name, sizeof name, "b1[%d]", i + 1);
         bad += ql_check_finite(problem, ctx, name, m->r.b1[i]);
     }
-    for (int k = 0; k < N_SCALARS; k++) bad += check_range(problem, ctx, SCALARS[k], x[k], k >= N_GAINS);
+    SCALARS(CHECK_RANGE_)
+#undef CHECK_FINITE_
+#undef CHECK_RANGE_
     if (isfinite(f_min) && isfinite(f_max) && f_max > 0 && f_max <= f_min) {
         char text[160], a[QL_REPR_MAX], b[QL_REPR_MAX];
         snprintf(text, sizeof text, "must be > f_min = %s N (or 0: no limit), got %s", ql_repr(f_min, a),
@@ -93,16 +75,16 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     return bad + ql_check_kernel(problem, ctx, m->s.kernel);
 }
 
-/* attitude_native.py AttitudeKernel's params: the scalars, the tolerances, b1 / |b1|, and J_Q as
-   PlantParams returns it, 0.5 (J + J^T) */
+/* AttitudeLaw's parameters: b1 / |b1|, and J_Q as PlantParams returns it, 0.5 (J + J^T) */
 static void build_params(Model *m) {
-    double *p = m->st.params, *b1 = m->r.b1, n = v3_norm(b1);
-    scalars(m, p);
-    p[P_RTOL] = ROTATION_FLAG_TOL;
-    p[P_PTOL] = PARALLEL_TOL;
-    for (int i = 0; i < 3; i++) p[P_B1 + i] = b1[i] / n;
+    AttitudeParams *p = &m->st.params;
+    double *b1 = m->r.b1, n = v3_norm(b1);
+#define COPY_SCALAR_(name, zero_ok) p->name = m->r.name;
+    SCALARS(COPY_SCALAR_)
+#undef COPY_SCALAR_
+    for (int i = 0; i < 3; i++) p->b1[i] = b1[i] / n;
     for (int i = 0; i < 3; i++)
-        for (int k = 0; k < 3; k++) p[P_J + 3 * i + k] = 0.5 * (m->r.J_Q[i][k] + m->r.J_Q[k][i]);
+        for (int k = 0; k < 3; k++) p->J_Q[i][k] = 0.5 * (m->r.J_Q[i][k] + m->r.J_Q[k][i]);
 }
 
 /* -- the attitude input -------------------------------------------------------------------------- */
@@ -153,7 +135,7 @@ static double orthonormality_error(const double *R) {
    time, or NULL if R is a rotation */
 static const char *rotation_problem(const double *R, double t, char *text, size_t size) {
     double err = orthonormality_error(R), det = numpy_det(R);
-    if (err <= MANIFOLD_TOL && det > 0) return NULL;
+    if (err <= ATT_MANIFOLD_TOL && det > 0) return NULL;
     char a[QL_REPR_MAX], b[QL_REPR_MAX], c[QL_REPR_MAX];
     snprintf(text, size, "quad.R is not a rotation (max |R^T R - I| = %s, det = %s) (t = %s s)", ql_g(err, 3, a),
              ql_g(det, 3, b), ql_g(t, 6, c));
@@ -162,45 +144,39 @@ static const char *rotation_problem(const double *R, double t, char *text, size_
 
 /* -- evaluate ------------------------------------------------------------------------------------ */
 
-static void publish(Model *m, const double *out) {
-    m->r.quad_f = out[0];
-    memcpy(m->r.quad_M, out + 1, sizeof m->r.quad_M);
-    memcpy(m->r.e_R, out + 4, sizeof m->r.e_R);
-    memcpy(m->r.e_Omega, out + 7, sizeof m->r.e_Omega);
-    memcpy(m->r.b3_d, out + 10, sizeof m->r.b3_d);
+static void publish(Model *m, const AttitudeOutputs *out) {
+    m->r.quad_f = out->f;
+    QL_COPY(m->r.quad_M, out->M);
+    QL_COPY(m->r.e_R, out->e_R);
+    QL_COPY(m->r.e_Omega, out->e_Omega);
+    QL_COPY(m->r.b3_d, out->b3_d);
 }
 
-/* AttitudeController.evaluate_native at the model's clock: one kernel call unless quad.R is flagged */
+/* AttitudeController.evaluate at the model's clock: one kernel call unless quad.R is flagged */
 static QlStatus evaluate(Model *m) {
-    double in[N_INPUTS], out[N_OUT], t = m->st.clock;
-    in[0] = t;
-    memcpy(in + 1, m->r.u, sizeof m->r.u);
-    memcpy(in + 4, m->r.quad_R, sizeof m->r.quad_R);
-    memcpy(in + 13, m->r.quad_Omega, sizeof m->r.quad_Omega);
-    int code = attitude_step(m->st.params, m->st.memory, in, out);
+    AttitudeInputs in;
+    AttitudeOutputs out;
+    double t = m->st.clock;
+    QL_COPY(in.u, m->r.u);
+    QL_COPY(in.R, m->r.quad_R);
+    QL_COPY(in.Omega, m->r.quad_Omega);
+    int code = attitude_step(&m->st.params, &m->st.memory, t, &in, &out);
     char text[256], b[QL_REPR_MAX];
     if (code == ATT_NONFINITE)
         return ql_fail(m, QL_NUMERICAL_ERROR, "AttitudeController: non-finite input at t = %s s", ql_g(t, 6, b));
     if (code == ATT_OFF_MANIFOLD) {
-        int fallback = ql_not_yet_valid(m, rotation_problem(in + 4, t, text, sizeof text), FALLBACK);
+        int fallback = ql_not_yet_valid(m, rotation_problem(&in.R[0][0], t, text, sizeof text), FALLBACK);
         if (fallback < 0) return QL_DISCARD;
-        (fallback ? attitude_at_desired : attitude_law)(m->st.params, m->st.memory, in, out);
+        (fallback ? attitude_at_desired : attitude_law)(&m->st.params, &m->st.memory, &in, &out);
     }
-    publish(m, out);
+    publish(m, &out);
     return QL_OK;
 }
 
 QlStatus model_setup(Model *m) {
     if (ql_validate_first(m) != QL_OK) return QL_ERROR;
-    double sizes[4];
-    attitude_layout(sizes);
-    if (sizes[0] != ATT_N_PARAMS || sizes[1] != 2 * ATT_N_MEMORY || sizes[2] != N_INPUTS || sizes[3] != N_OUT)
-        return ql_fail(m, QL_RUNTIME_ERROR, "AttitudeController: attitude.c's buffers are not the layout this model "
-                       "was written for");
     build_params(m);
-    /* AttitudeLaw.initial_memory, twice: no sample yet (samples = 0), the thrust axis e3 */
-    memset(m->st.memory, 0, sizeof m->st.memory);
-    m->st.memory[M_B3 + 2] = m->st.memory[ATT_N_MEMORY + M_B3 + 2] = 1.0;
+    attitude_init(&m->st.memory);
     m->st.clock = m->clock;
     return evaluate(m);
 }

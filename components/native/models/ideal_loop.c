@@ -1,8 +1,8 @@
 /* The load controller in closed loop with the reduced model and ideal thrust, in C: what
    components/control/ideal.py IdealLoop does in numpy, fast enough to run the paper's 40 s.
 
-   Each RK4 stage evaluates the load law (components/native/load.c) on the stage's state and the
-   Reference's trajectory (components/native/reference.c) at the stage's time, and the reduced
+   Each RK4 stage evaluates the load law (load_law.c) on the stage's state and the Reference's
+   trajectory (trajectory.c) at the stage's time, and the reduced
    model's dynamics on the thrusts it asks for: the continuous-time closed loop the paper's
    theorem is about (hold = 0). hold = 1 keeps the thrusts of the step's start over the step, as a
    sampled controller does. After each step the state goes back onto its manifolds.
@@ -11,57 +11,56 @@
    functions of plant_reduced.c, so this file includes that file and is built with the model's
    sources and generated layout (components/control/paper_gains.py builds it). Parameters and the
    initial state come from the model's Reals (model_setup validates them with the model's
-   messages). Ideal thrust: the model reads a quadrotor's attitude only as f_j R_j e3, the force on
+   messages), the law's gains from the caller, its other parameters from the plant's. Ideal thrust: the model reads a quadrotor's attitude only as f_j R_j e3, the force on
    its cable; a stage's copy of the state carries u_j there with f_j = 1, so the force is u_j to
    the bit, and the quadrotors' attitudes are not integrated. */
 #include "plant_reduced.c"
 
 #include <stdlib.h>
 
+#include "load_law.h"
+#include "trajectory.h"
+
 #define EXPORT __attribute__((visibility("default")))
 #define NL PR_R_Q                   /* the load's and the cables' coordinates: what the loop integrates */
-#define LAW_STATE 24                /* load.c's inputs before the cables: x, v, R, Omega, a, dOmega */
-#define REF_SIZE 36                 /* the Reference's outputs, load.c's last inputs */
 
-int load_sizes(const double *par, double *sizes);
-int load_law(const double *par, const double *in, double *out, double *work);
-int reference_evaluate(const double *p, const double *t, double *out);
-
-enum { LOOP_OK = 0, LOOP_BAD_PARAMETERS = 1, LOOP_BAD_LAYOUT = 2, LOOP_LAW_FAILED = 3, LOOP_DIVERGED = 4,
-       LOOP_OUT_OF_MEMORY = 5 };
+enum { LOOP_OK = 0, LOOP_BAD_PARAMETERS = 1, LOOP_LAW_FAILED = 3, LOOP_DIVERGED = 4, LOOP_OUT_OF_MEMORY = 5 };
 
 typedef struct {
     Model m;                        /* the PlantReduced model, set up */
-    const double *law_par, *ref_par;
-    double *in, *out, *work;        /* load.c's buffers */
+    LoadParams law;
+    TrajectoryParams ref;
     double quads[PR_NX - NL];       /* the quadrotors' coordinates, as set up: never integrated */
 } Loop;
 
-/* The load law's thrusts u (n x 3) for the state y at time t; y's load and cable part only */
-static int thrusts(Loop *L, const double *y, double t, double *u) {
-    double *in = L->in;
-    memset(in, 0, LAW_STATE * sizeof(double));  /* a, dOmega: unread for accel_source = "model" */
-    memcpy(in, y + PR_X_L, 6 * sizeof(double));
-    memcpy(in + 6, y + PR_R_L, 12 * sizeof(double));
+/* The load law's thrusts u for the state y at time t; y's load and cable part only */
+static int thrusts(const Loop *L, const double *y, double t, double u[QL_N][3]) {
+    LoadMeasured s = {{0.0}};       /* a, dOmega: unread for accel_source = "model" */
+    RefSignals d;
+    LoadOutputs out;
+    v3_copy(y + PR_X_L, s.x);
+    v3_copy(y + PR_V_L, s.v);
+    memcpy(s.R, y + PR_R_L, sizeof s.R);
+    v3_copy(y + PR_OM_L, s.Omega);
     for (int j = 0; j < N; j++) {
-        v3_copy(y + PR_Q + 3 * j, in + LAW_STATE + 6 * j);
-        v3_copy(y + PR_W + 3 * j, in + LAW_STATE + 6 * j + 3);
+        v3_copy(y + PR_Q + 3 * j, s.q[j]);
+        v3_copy(y + PR_W + 3 * j, s.omega[j]);
     }
-    reference_evaluate(L->ref_par, &t, in + LAW_STATE + 6 * N);
-    if (load_law(L->law_par, in, L->out, L->work) != 0) return 0;
-    memcpy(u, L->out, 3 * N * sizeof(double));   /* u is load.c's first output group */
-    return all_finite(u, 3 * N);
+    trajectory_evaluate(&L->ref, t, &d);
+    if (load_law(&L->law, &s, &d, &out) != LOAD_OK) return 0;
+    memcpy(u, out.u, sizeof out.u);
+    return 1;
 }
 
 /* dy/dt of the load and cable coordinates under thrusts u */
-static void rates(Loop *L, const double *y, const double *u, double *k) {
+static void rates(Loop *L, const double *y, const double u[QL_N][3], double *k) {
     static const double zero[3 * N] = {0.0};
     double full[PR_NX], d[PR_NX], T[N], f[N];
     memcpy(full, y, NL * sizeof(double));
     memcpy(full + NL, L->quads, sizeof L->quads);
     for (int j = 0; j < N; j++) {
         f[j] = 1.0;
-        for (int i = 0; i < 3; i++) full[PR_R_Q + 9 * j + 3 * i + 2] = u[3 * j + i];
+        for (int i = 0; i < 3; i++) full[PR_R_Q + 9 * j + 3 * i + 2] = u[j][i];
     }
     Drive drive = {f, zero, zero, zero};
     derivative(&L->m.st.p, full, &drive, d, T);
@@ -70,7 +69,7 @@ static void rates(Loop *L, const double *y, const double *u, double *k) {
 
 /* One RK4 step from t (IdealLoop.step), then the retraction; 0 if the law failed */
 static int step(Loop *L, double *s, double t, double h, int hold) {
-    double k[4][NL], y[NL], u[3 * N];
+    double k[4][NL], y[NL], u[QL_N][3];
     static const double c[4] = {0.0, 0.5, 0.5, 1.0};
     for (int stage = 0; stage < 4; stage++) {
         for (int i = 0; i < NL; i++) y[i] = stage ? s[i] + c[stage] * h * k[stage - 1][i] : s[i];
@@ -83,16 +82,14 @@ static int step(Loop *L, double *s, double t, double h, int hold) {
 }
 
 /* e_x = x - x_d at time t */
-static void position_error(Loop *L, const double *s, double t, double *e) {
-    double ref[REF_SIZE];
-    reference_evaluate(L->ref_par, &t, ref);
-    for (int i = 0; i < 3; i++) e[i] = s[PR_X_L + i] - ref[i];
+static void position_error(const Loop *L, const double *s, double t, double *e) {
+    RefSignals d;
+    trajectory_evaluate(&L->ref, t, &d);
+    for (int i = 0; i < 3; i++) e[i] = s[PR_X_L + i] - d.x[i];
 }
 
-static int run(Loop *L, const double *opts, double *e_x, char *message) {
-    double t0 = opts[0], h = opts[1], s[PR_NX];
-    long steps = (long)opts[2];
-    int hold = opts[3] != 0.0;
+static int run(Loop *L, double t0, double h, long steps, int hold, double *e_x, char *message) {
+    double s[PR_NX];
     memcpy(s, L->m.st.s, sizeof s);
     for (long k = 0; k < steps; k++) {
         double t = t0 + (double)k * h;
@@ -112,41 +109,47 @@ static int run(Loop *L, const double *opts, double *e_x, char *message) {
     return LOOP_OK;
 }
 
-/* reals: the PlantReduced model's Reals (parameters, initial state); law_par: load.c's parameter
-   vector; ref_par: reference.c's; opts: {t0, h, steps, hold}; e_x: (steps + 1) x 3, e_x at t0 + k h.
+/* The law's parameters beside its gains (set): the plant's, equal to the LoadController's defaults */
+static int law_params(Loop *L) {
+    const Reals *r = &L->m.r;
+    LoadParams *p = &L->law;
+    p->measured = 0;
+    p->m_L = r->m_L;
+    p->m_Q = r->m_Q;
+    p->L = r->L;
+    p->g = r->g;
+    QL_COPY(p->r, r->attach_r);
+    return load_params(p, r->J_L);
+}
+
+/* reals: the PlantReduced model's Reals (parameters, initial state); k_*: the load law's gains; the
+   loop runs `steps` steps of h from t0 (hold: the thrusts held over each); e_x: (steps + 1) x 3, e_x
+   at t0 + k h. The Reference is the paper's trajectory, heading along its tangent (its defaults).
    Returns a LOOP_* code, with what went wrong in message (QL_MESSAGE_MAX bytes) when it is not 0. */
-EXPORT int ideal_loop_run(const double *reals, const double *law_par, const double *ref_par, const double *opts,
-                          double *e_x, char *message) {
+EXPORT int ideal_loop_run(const double *reals, double k_x, double k_v, double k_R, double k_Omega, double k_q,
+                          double k_omega, double t0, double h, long steps, int hold, double *e_x, char *message) {
     Loop *L = calloc(1, sizeof *L);
-    double sizes[4];
     if (!L) return LOOP_OUT_OF_MEMORY;
+    L->law = (LoadParams){.k_x = k_x, .k_v = k_v, .k_R = k_R, .k_Omega = k_Omega, .k_q = k_q, .k_omega = k_omega};
     memcpy(&L->m.r, reals, sizeof L->m.r);
     for (int vr = 0; vr < N_VARIABLES; vr++) {  /* the Strings' start values (the Reals are given) */
         const QlVariable *v = &QL_VARIABLES[vr];
         if (v->type == QL_STRING)
             snprintf(((char (*)[QL_STRING_MAX])&L->m.s)[v->slot], QL_STRING_MAX, "%s", v->start_string);
     }
-    L->m.clock = opts[0];
+    L->m.clock = t0;
+    L->ref = (TrajectoryParams){.kind = TRAJ_PAPER, .tangent = 1, .speed = 1.0, .radius = 1.0, .center = {0.0, 0.0, 5.0}};
     int rc = LOOP_OK;
     if (model_setup(&L->m) != QL_OK) {
         snprintf(message, QL_MESSAGE_MAX, "%s", L->m.message);
         rc = LOOP_BAD_PARAMETERS;
-    } else if (load_sizes(law_par, sizes) != 0 || (int)sizes[1] != LAW_STATE + 6 * N + REF_SIZE) {
-        snprintf(message, QL_MESSAGE_MAX, "load.c's layout is not for %d cables", N);
-        rc = LOOP_BAD_LAYOUT;
+    } else if (law_params(L) != LOAD_OK) {
+        snprintf(message, QL_MESSAGE_MAX, "J_L passed its checks but is singular");
+        rc = LOOP_BAD_PARAMETERS;
     } else {
-        L->law_par = law_par;
-        L->ref_par = ref_par;
-        L->in = calloc((size_t)(sizes[1] + sizes[2] + sizes[3]), sizeof(double));
-        if (!L->in) rc = LOOP_OUT_OF_MEMORY;
-        else {
-            L->out = L->in + (size_t)sizes[1];
-            L->work = L->out + (size_t)sizes[2];
-            memcpy(L->quads, L->m.st.s + NL, sizeof L->quads);
-            rc = run(L, opts, e_x, message);
-        }
+        memcpy(L->quads, L->m.st.s + NL, sizeof L->quads);
+        rc = run(L, t0, h, steps, hold, e_x, message);
     }
-    free(L->in);
     free(L);
     return rc;
 }

@@ -1,44 +1,33 @@
 /* The LoadController block (components/control/load_block.py) as a complete C model around the
-   kernel components/native/load.c: the parameters' checks in the block's order and wording,
-   load.c's parameter vector (load_native.py parameter_vector: J_L symmetrized as PlantParams
-   keeps it, J_inv, P_pinv = P^T (P P^T)^-1), the rest command, and evaluate with the block's
-   input checks and messages. Direct feedthrough, no memory: every step and every evaluate
-   applies the law to the inputs present. */
+   kernel load_law.c: the parameters' checks in the block's order and wording, the kernel's
+   LoadParams, the rest command, and evaluate with the block's input checks and messages. Direct
+   feedthrough, no memory: every step and every evaluate applies the law to the inputs present. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "linalg.h"
 #include "model.h"
 #include "model_common.h"
 #include "plant_params.h"
 #include "py_text.h"
 #include "vec3.h"
 
-/* components/native/load.c */
-int load_sizes(const double *par, double *sizes);
-int load_evaluate(const double *par, const double *in, double *out, double *work);
-int load_law(const double *par, const double *in, double *out, double *work);
-enum { LOAD_OK, LOAD_INPUT_NOT_FINITE, LOAD_OFF_MANIFOLD, LOAD_OUTPUT_NOT_FINITE };
-
-#define MANIFOLD_TOL 1e-6      /* components/manifold.py */
-#define MU_MIN 1e-9            /* components/control/load.py */
-
-/* the parameter vector's head (load.c's P_N .. P_KW), then J_L, J_inv, r, P_pinv */
-enum { HEAD = 14, PAR_J = HEAD, PAR_JINV = PAR_J + 9, PAR_R = PAR_JINV + 9, PAR_PINV = PAR_R + 3 * QL_N };
-typedef char lc_par_size_[PAR_PINV + 18 * QL_N == LC_PAR ? 1 : -1];
-
 static const char *const ACCEL_SOURCES[] = {"model", "measured", NULL};
 static const char *const START_MODES[] = {"warn", "error", "off", NULL};
 enum { START_WARN, START_ERROR, START_OFF };
-static const char *const GAIN_NAMES[] = {"k_x", "k_v", "k_R", "k_Omega", "k_q", "k_omega"};
+/* LoadGains, in GAIN_NAMES' order (that of its checks) */
+#define GAINS(X) X(k_x) X(k_v) X(k_R) X(k_Omega) X(k_q) X(k_omega)
 static const char REST[] = "the outputs are the rest command (load at rest, level, cables vertical)";
 
 /* -- parameters: LoadController.prepare, then law() ------------------------------------------------ */
 
-static void gains(const Reals *r, double k[6]) {
-    const double g[6] = {r->k_x, r->k_v, r->k_R, r->k_Omega, r->k_q, r->k_omega};
-    memcpy(k, g, sizeof g);
+/* LoadGains.__post_init__ */
+static int check_gain(QlProblemFn problem, void *ctx, const char *name, double k) {
+    if (isfinite(k) && k > 0) return 0;
+    char text[128], buf[QL_REPR_MAX];
+    snprintf(text, sizeof text, "gains must be finite and > 0, got %s", ql_repr(k, buf));
+    problem(ctx, name, text);
+    return 1;
 }
 
 /* Block.param_vector of J_L's and attach[j].r's elements, named as the interface names them */
@@ -74,15 +63,9 @@ static int plant_checks(const Reals *r, QlProblemFn problem, void *ctx) {
 
 int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     int bad = ql_check_kernel(problem, ctx, m->s.kernel) + plant_checks(&m->r, problem, ctx);
-    double k[6];
-    char text[128], buf[QL_REPR_MAX];
-    gains(&m->r, k);
-    for (int i = 0; i < 6; i++)                                   /* LoadGains */
-        if (!(isfinite(k[i]) && k[i] > 0)) {
-            snprintf(text, sizeof text, "gains must be finite and > 0, got %s", ql_repr(k[i], buf));
-            problem(ctx, GAIN_NAMES[i], text);
-            bad++;
-        }
+#define CHECK_GAIN_(name) bad += check_gain(problem, ctx, #name, m->r.name);
+    GAINS(CHECK_GAIN_)
+#undef CHECK_GAIN_
     bad += ql_check_choice(problem, ctx, "accel_source", "", m->s.accel_source, ACCEL_SOURCES) < 0;
     bad += ql_check_choice(problem, ctx, "start_check", "", m->s.start_check, START_MODES) < 0;
     return bad + ql_check_positive(problem, ctx, "start_check.distance", m->r.start_check_distance, 0) +
@@ -90,42 +73,55 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
            ql_check_positive(problem, ctx, "start_check.tension", m->r.start_check_tension, 0);
 }
 
-/* load.c's par: n, accel_measured, MANIFOLD_TOL, MU_MIN, m_L, m_Q, L, g, gains, J_L, J_inv, r, P_pinv */
+/* LoadController.law(): the parameters of LoadLaw */
 static QlStatus build(Model *m) {
     const Reals *r = &m->r;
-    double *par = m->st.par, work[12], sizes[4];
-    const double head[8] = {QL_N, ql_choice(m->s.accel_source, ACCEL_SOURCES), MANIFOLD_TOL, MU_MIN,
-                            r->m_L, r->m_Q, r->L, r->g};
-    memcpy(par, head, sizeof head);
-    gains(r, par + 8);
-    for (int a = 0; a < 3; a++)
-        for (int b = 0; b < 3; b++) par[PAR_J + 3 * a + b] = 0.5 * (r->J_L[a][b] + r->J_L[b][a]);
-    if (ql_inverse(par + PAR_J, par + PAR_JINV, 3, work))
+    LoadParams *p = &m->st.law;
+    p->measured = ql_choice(m->s.accel_source, ACCEL_SOURCES);
+    p->m_L = r->m_L;
+    p->m_Q = r->m_Q;
+    p->L = r->L;
+    p->g = r->g;
+#define COPY_GAIN_(name) p->name = r->name;
+    GAINS(COPY_GAIN_)
+#undef COPY_GAIN_
+    QL_COPY(p->r, r->attach_r);
+    if (load_params(p, r->J_L) != LOAD_OK)
         return ql_fail(m, QL_RUNTIME_ERROR, "%s: J_L passed its checks but is singular", MODEL_IDENTIFIER);
-    memcpy(par + PAR_R, r->attach_r, sizeof r->attach_r);
-    ql_allocation_pinv(QL_N, r->attach_r, par + PAR_PINV);
-    if (load_sizes(par, sizes) != LOAD_OK || sizes[0] != LC_PAR || sizes[1] != LC_IN || sizes[2] != LC_OUT ||
-        sizes[3] != LC_WORK)
-        return ql_fail(m, QL_RUNTIME_ERROR, "%s: components/native/load.c's layouts are not load_controller.h's",
-                       MODEL_IDENTIFIER);
     return QL_OK;
 }
 
 /* -- evaluate ------------------------------------------------------------------------------------- */
 
-static QlStatus output_not_finite(Model *m, const double *out) {
-    int k = 0;
-    while (k < LC_OUT - 1 && isfinite(out[k])) k++;
-    const char *name = ql_nth_real(QL_OUTPUT, k)->name;        /* ctrl.<group>[...]: the group is named */
+/* The kernel's inputs from the model's */
+static void gather(const Reals *r, LoadMeasured *s, RefSignals *d) {
+#define GATHER_MEASURED_(group, name, dims) QL_COPY(s->name, r->group##_##name);
+#define GATHER_REF_(name, dims) QL_COPY(d->name, r->ref_##name);
+    LOAD_MEASURED(GATHER_MEASURED_)
+    REF_SIGNALS(GATHER_REF_)
+#undef GATHER_MEASURED_
+#undef GATHER_REF_
+}
+
+static void publish(Reals *r, const LoadOutputs *out) {
+#define PUBLISH_(name, dims) QL_COPY(r->ctrl_##name, out->name);
+    LOAD_OUTPUTS(PUBLISH_)
+#undef PUBLISH_
+}
+
+/* NumericalError naming the first output group, in interface order, with a NaN or Inf */
+static QlStatus output_not_finite(Model *m, const LoadOutputs *out) {
+    Reals published = m->r;
+    publish(&published, out);
+    const char *name = ql_first_not_finite(&published, QL_OUTPUT)->name;   /* ctrl.<group>[...]: the group is named */
     return ql_fail(m, QL_NUMERICAL_ERROR, "%s: %.*s is not finite", MODEL_IDENTIFIER, (int)strcspn(name, "["), name);
 }
 
-static QlStatus input_not_finite(Model *m, const double *in) {
-    int k = 0;
-    while (k < LC_IN - 1 && isfinite(in[k])) k++;
+static QlStatus input_not_finite(Model *m) {
+    const QlVariable *v = ql_first_not_finite(&m->r, QL_INPUT);
     char buf[QL_REPR_MAX];
-    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: input %s is %s", MODEL_IDENTIFIER, ql_nth_real(QL_INPUT, k)->name,
-                   ql_repr(in[k], buf));
+    return ql_fail(m, QL_NUMERICAL_ERROR, "%s: input %s is %s", MODEL_IDENTIFIER, v->name,
+                   ql_repr(QL_REALS(m)[v->slot], buf));
 }
 
 /* manifold.py manifold_problem(name, R, "R"): the problem into text, or NULL */
@@ -136,7 +132,7 @@ static const char *rotation_problem(const char *name, const double R[3][3], char
     for (int e = 0; e < 9; e++) err = fmax(err, fabs(G[e] - (e % 4 == 0)));
     v3_cross(R[1], R[2], c);
     double det = v3_dot(R[0], c);
-    if (err <= MANIFOLD_TOL && det > 0) return NULL;
+    if (err <= LOAD_MANIFOLD_TOL && det > 0) return NULL;
     snprintf(text, size, "%s is not a rotation (max |R^T R - I| = %s, det = %s)", name, ql_g(err, 3, b1),
              ql_g(det, 3, b2));
     return text;
@@ -146,7 +142,7 @@ static const char *rotation_problem(const char *name, const double R[3][3], char
 static const char *unit_problem(const char *name, const double *q, char *text, size_t size) {
     double n = v3_norm(q);
     char buf[QL_REPR_MAX];
-    if (fabs(n - 1.0) <= MANIFOLD_TOL) return NULL;
+    if (fabs(n - 1.0) <= LOAD_MANIFOLD_TOL) return NULL;
     snprintf(text, size, "%s is not a unit vector (norm %s)", name, ql_g(n, 6, buf));
     return text;
 }
@@ -164,39 +160,37 @@ static const char *input_problem(const Model *m, char *text, size_t size) {
 }
 
 static QlStatus evaluate(Model *m) {
-    double in[LC_IN], out[LC_OUT], work[LC_WORK];
+    LoadMeasured s;
+    RefSignals d;
+    LoadOutputs out;
     char problem[256];
-    ql_gather(QL_REALS(m), QL_INPUT, in);
-    int rc = load_evaluate(m->st.par, in, out, work);
-    if (rc == LOAD_INPUT_NOT_FINITE) return input_not_finite(m, in);
+    gather(&m->r, &s, &d);
+    int rc = load_evaluate(&m->st.law, &s, &d, &out);
+    if (rc == LOAD_INPUT_NOT_FINITE) return input_not_finite(m);
     if (rc == LOAD_OFF_MANIFOLD) {          /* off, or near enough the limit that manifold.py's rule decides */
         int fallback = ql_not_yet_valid(m, input_problem(m, problem, sizeof problem), REST);
         if (fallback < 0) return QL_DISCARD;
         if (fallback > 0) {
-            ql_scatter(QL_REALS(m), QL_OUTPUT, m->st.rest);
+            publish(&m->r, &m->st.rest);
             return QL_OK;
         }
-        rc = load_law(m->st.par, in, out, work);
+        rc = load_law(&m->st.law, &s, &d, &out);
     }
-    if (rc == LOAD_OUTPUT_NOT_FINITE) return output_not_finite(m, out);
+    if (rc == LOAD_OUTPUT_NOT_FINITE) return output_not_finite(m, &out);
     if (rc != LOAD_OK)
-        return ql_fail(m, QL_RUNTIME_ERROR, "%s: components/native/load.c returned %d unexpectedly",
-                       MODEL_IDENTIFIER, rc);
-    ql_scatter(QL_REALS(m), QL_OUTPUT, out);
+        return ql_fail(m, QL_RUNTIME_ERROR, "%s: load_law.c returned %d unexpectedly", MODEL_IDENTIFIER, rc);
+    publish(&m->r, &out);
     return QL_OK;
 }
 
 /* LoadController.rest_command: the law's outputs for the load at rest, level, with vertical cables,
    on its reference (zero errors, each cable a share of the weight) */
 static QlStatus rest_command(Model *m) {
-    Reals rest = m->r;
-    double in[LC_IN] = {0.0}, work[LC_WORK];
-    ql_scatter((double *)&rest, QL_INPUT, in);
-    for (int i = 0; i < 3; i++) rest.load_R[i][i] = rest.ref_R[i][i] = 1.0;
-    for (int j = 0; j < QL_N; j++) rest.cable_q[j][2] = -1.0;
-    ql_gather((const double *)&rest, QL_INPUT, in);
-    int rc = load_law(m->st.par, in, m->st.rest, work);
-    return rc == LOAD_OUTPUT_NOT_FINITE ? output_not_finite(m, m->st.rest) : QL_OK;
+    LoadMeasured s = {.R = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}};
+    RefSignals d = {.R = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}};
+    for (int j = 0; j < QL_N; j++) s.q[j][2] = -1.0;
+    int rc = load_law(&m->st.law, &s, &d, &m->st.rest);
+    return rc == LOAD_OUTPUT_NOT_FINITE ? output_not_finite(m, &m->st.rest) : QL_OK;
 }
 
 /* -- the start check: components/control/start_check.py, in its order and wording ------------------ */
@@ -241,13 +235,11 @@ static void start_figures(const Model *m, char *far, size_t far_size, char *fixe
                  "= %s", fat ? "; or " : "", b[2], b[2]);
         sep = "; ";
     }
-    Reals rest = m->r;
-    ql_scatter((double *)&rest, QL_OUTPUT, m->st.rest);
     int worst = 0;
     double asked[QL_N], hover[QL_N], departure[QL_N];
     for (int j = 0; j < QL_N; j++) {
         asked[j] = norm_of(r->ctrl_mu_d[j]);
-        hover[j] = norm_of(rest.ctrl_mu_d[j]);
+        hover[j] = norm_of(m->st.rest.mu_d[j]);
         departure[j] = fabs(asked[j] - hover[j]) / hover[j];
         if (departure[j] > departure[worst]) worst = j;
     }

@@ -1,6 +1,7 @@
 /* What several models share beyond model_support.c and py_text.c (model_common.h says what each helper is). */
 #include "model_common.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -49,5 +50,12 @@ void ql_scatter(double *reals, QlCausality c, const double *buf) {
 const QlVariable *ql_nth_real(QlCausality c, int k) {
     for (int vr = 0; vr < N_VARIABLES; vr++)
         if (is(&QL_VARIABLES[vr], c) && k-- == 0) return &QL_VARIABLES[vr];
+    return NULL;
+}
+
+const QlVariable *ql_first_not_finite(const Reals *reals, QlCausality c) {
+    for (int vr = 0; vr < N_VARIABLES; vr++)
+        if (is(&QL_VARIABLES[vr], c) && !isfinite(((const double *)reals)[QL_VARIABLES[vr].slot]))
+            return &QL_VARIABLES[vr];
     return NULL;
 }

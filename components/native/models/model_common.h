@@ -4,6 +4,8 @@
 #ifndef QL_MODEL_COMMON_H
 #define QL_MODEL_COMMON_H
 
+#include <string.h>
+
 #include "model.h"
 
 /* The index of `value` in the NULL-terminated `allowed`; else reports
@@ -18,6 +20,13 @@ QlStatus ql_validate_first(Model *m);
    how many), and back. */
 int ql_gather(const double *reals, QlCausality c, double *buf);
 void ql_scatter(double *reals, QlCausality c, const double *buf);
+
+/* memcpy of one array into another of the same size (else a compile error): a kernel's named
+   member into the generated field of the same variable group, or back */
+#define QL_COPY(dst, src) ((void)sizeof(char[sizeof(dst) == sizeof(src) ? 1 : -1]), memcpy((dst), (src), sizeof(src)))
+
+/* The first Real of causality c in `reals`, in interface order, that is NaN or Inf (NULL: none). */
+const QlVariable *ql_first_not_finite(const Reals *reals, QlCausality c);
 
 /* The k-th Real of causality c in interface order (NULL: none). */
 const QlVariable *ql_nth_real(QlCausality c, int k);

@@ -1,8 +1,8 @@
 /* The Reference block (components/control/reference.py) as a complete C model around the kernel
-   components/native/reference.c: the parameters' checks of Reference.trajectory and
-   Trajectory.__post_init__ in their order and wording, reference.c's parameters as
-   reference_native.py's ReferenceKernel builds them (the smooth start's offset ramp_from - path(0)
-   included), and the trajectory published at the start time and at t + h after each step.
+   trajectory.c: the parameters' checks of Reference.trajectory and Trajectory.__post_init__ in
+   their order and wording, the kernel's TrajectoryParams (the smooth start's offset
+   ramp_from - path(0) included), and the trajectory published at the start time and at t + h
+   after each step.
    No inputs, no memory beyond the parameters. */
 #include <math.h>
 #include <stdio.h>
@@ -14,18 +14,9 @@
 #include "py_text.h"
 #include "vec3.h"
 
-/* components/native/reference.c */
-int reference_evaluate(const double *p, const double *t, double *out);
-enum { REF_OUT = 36 };
-
-enum { K_PAPER, K_HOVER, K_LINE, K_CIRCLE };   /* TRAJECTORIES' order, reference.c's kinds */
 static const char *const TRAJECTORIES[] = {"paper", "hover", "line", "circle", NULL};
 static const char *const HEADINGS[] = {"auto", "tangent", "fixed", NULL};
 enum { H_AUTO, H_TANGENT, H_FIXED };
-/* reference.c's p */
-enum { P_KIND, P_TANGENT, P_RAMP, P_YAW, P_FADE, P_SPEED, P_RADIUS, P_CENTER, P_DIR = P_CENTER + 3,
-       P_OFFSET = P_DIR + 3, P_TURN = P_OFFSET + 3 };
-typedef char ref_params_size_[P_TURN + 1 == REF_PARAMS ? 1 : -1];
 
 static const double PI = 3.141592653589793;   /* math.pi */
 
@@ -44,8 +35,8 @@ static int finite_vector(QlProblemFn problem, void *ctx, const char *group, cons
 
 /* Trajectory.has_tangent */
 static int has_tangent(int kind, const double *d) {
-    if (kind == K_HOVER) return 0;
-    return kind != K_LINE || hypot(d[0], d[1]) > 1e-9 * v3_norm(d);
+    if (kind == TRAJ_HOVER) return 0;
+    return kind != TRAJ_LINE || hypot(d[0], d[1]) > 1e-9 * v3_norm(d);
 }
 
 /* Trajectory.__post_init__'s checks of the path; a value already reported as not finite is not
@@ -59,13 +50,13 @@ static int path_checks(const Model *m, int kind, int heading, int bad_direction,
         problem(ctx, "ramp_time", text);
         bad++;
     }
-    if (kind == K_CIRCLE && isfinite(r->radius) && !(r->radius > 0.0)) {
+    if (kind == TRAJ_CIRCLE && isfinite(r->radius) && !(r->radius > 0.0)) {
         snprintf(text, sizeof text, "a circle needs radius > 0 m, got %s", ql_repr(r->radius, b[0]));
         problem(ctx, "radius", text);
         bad++;
     }
     if (bad_direction) return bad;
-    if (kind == K_LINE && !(v3_norm(r->direction) > 0.0)) {
+    if (kind == TRAJ_LINE && !(v3_norm(r->direction) > 0.0)) {
         problem(ctx, "direction", "a line needs a non-zero direction vector");
         bad++;
     }
@@ -96,25 +87,25 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
 }
 
 /* Trajectory.path(phi = 0)'s position x and tangent (x, y components), computed as path() computes them */
-static void path_start(int kind, const double *p, double *x, double *tangent) {
-    const double *c = p + P_CENTER, *d = p + P_DIR, phi = 0.0;
+static void path_start(int kind, const TrajectoryParams *p, double *x, double *tangent) {
+    const double *c = p->center, *d = p->direction, phi = 0.0;
     switch (kind) {
-    case K_PAPER:
+    case TRAJ_PAPER:
         x[0] = sin(phi * (0.4 * PI)) * 1.2;
         x[1] = cos(phi * (0.2 * PI)) * 4.2;
         x[2] = 5.0;
         tangent[0] = cos(phi * (0.4 * PI)) * (0.48 * PI);
         tangent[1] = sin(phi * (0.2 * PI)) * (-0.84 * PI);
         break;
-    case K_LINE:
-        for (int i = 0; i < 3; i++) x[i] = phi * p[P_SPEED] * d[i] + c[i];
+    case TRAJ_LINE:
+        for (int i = 0; i < 3; i++) x[i] = phi * p->speed * d[i] + c[i];
         tangent[0] = d[0];
         tangent[1] = d[1];
         break;
-    case K_CIRCLE: {
-        double w = p[P_SPEED] / p[P_RADIUS], sign = w >= 0.0 ? 1.0 : -1.0;
-        x[0] = cos(phi * w) * p[P_RADIUS] + c[0];
-        x[1] = sin(phi * w) * p[P_RADIUS] + c[1];
+    case TRAJ_CIRCLE: {
+        double w = p->speed / p->radius, sign = w >= 0.0 ? 1.0 : -1.0;
+        x[0] = cos(phi * w) * p->radius + c[0];
+        x[1] = sin(phi * w) * p->radius + c[1];
         x[2] = c[2];
         tangent[0] = sin(phi * w) * -sign;
         tangent[1] = cos(phi * w) * sign;
@@ -134,32 +125,31 @@ static double heading_offset(const Model *m, int heading, int tangent, const dou
     return remainder(m->r.ramp_from_yaw - (atan2(along[1], along[0]) + m->r.yaw), 2.0 * PI);
 }
 
-/* ReferenceKernel's parameters: kind, heads along the tangent, ramp_time, yaw, fade, speed, radius,
-   center, the line's unit direction (else 0), the faded offset ramp_from - path(0) (else 0), the
-   faded heading offset */
+/* The kernel's parameters: the line's unit direction (else 0), the faded offset ramp_from - path(0)
+   (else 0), the faded heading offset */
 static void build(Model *m) {
     const Reals *r = &m->r;
-    double *p = m->st.p;
+    TrajectoryParams *p = &m->st.p;
     int kind = ql_choice(m->s.trajectory, TRAJECTORIES), heading = ql_choice(m->s.heading, HEADINGS);
-    int tangent = !(heading == H_FIXED || (heading == H_AUTO && !has_tangent(kind, r->direction)));
-    int fade = m->b.ramp_from_point && r->ramp_time > 0.0;
-    const double head[P_CENTER] = {kind, tangent, r->ramp_time, r->yaw, fade, r->speed, r->radius};
-    memcpy(p, head, sizeof head);
-    v3_copy(r->center, p + P_CENTER);
     double norm = v3_norm(r->direction), x0[3], along[2];
-    for (int i = 0; i < 3; i++) p[P_DIR + i] = kind == K_LINE ? r->direction[i] / norm : 0.0;
+    *p = (TrajectoryParams){.kind = kind, .ramp_time = r->ramp_time, .yaw = r->yaw, .speed = r->speed,
+                            .radius = r->radius};
+    p->tangent = !(heading == H_FIXED || (heading == H_AUTO && !has_tangent(kind, r->direction)));
+    p->fade = m->b.ramp_from_point && r->ramp_time > 0.0;
+    v3_copy(r->center, p->center);
+    for (int i = 0; i < 3; i++) p->direction[i] = kind == TRAJ_LINE ? r->direction[i] / norm : 0.0;
     path_start(kind, p, x0, along);
-    for (int i = 0; i < 3; i++) p[P_OFFSET + i] = fade ? r->ramp_from[i] - x0[i] : 0.0;
-    p[P_TURN] = heading_offset(m, heading, tangent, along);
+    for (int i = 0; i < 3; i++) p->offset[i] = p->fade ? r->ramp_from[i] - x0[i] : 0.0;
+    p->turn = heading_offset(m, heading, p->tangent, along);
 }
 
 static QlStatus publish(Model *m, double t) {
-    double out[REF_OUT], buf[1] = {t};
-    char repr[QL_REPR_MAX];
-    if (reference_evaluate(m->st.p, buf, out))      /* the kind was checked: a layout mismatch */
-        return ql_parameter_error(m, "trajectory", "reference.c knows no trajectory kind %s",
-                                  ql_repr(m->st.p[P_KIND], repr));
-    ql_scatter(QL_REALS(m), QL_OUTPUT, out);
+    RefSignals ref;
+    if (trajectory_evaluate(&m->st.p, t, &ref))      /* the kind was checked: a build out of step */
+        return ql_parameter_error(m, "trajectory", "trajectory.c knows no trajectory kind %d", m->st.p.kind);
+#define PUBLISH_(name, dims) QL_COPY(m->r.ref_##name, ref.name);
+    REF_SIGNALS(PUBLISH_)
+#undef PUBLISH_
     return QL_OK;
 }
 

@@ -1,11 +1,11 @@
-/* The Reference's hidden state: components/native/reference.c's parameters, built by model_setup. */
+/* The Reference's hidden state: its trajectory's parameters, built by model_setup. */
 #ifndef QL_REFERENCE_H
 #define QL_REFERENCE_H
 
-#define REF_PARAMS 17          /* reference.c's p (its header lays it out) */
+#include "trajectory.h"
 
 typedef struct {
-    double p[REF_PARAMS];
+    TrajectoryParams p;
 } ModelState;
 
 #endif

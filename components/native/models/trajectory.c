@@ -4,35 +4,18 @@
    The same truncated Taylor arithmetic as components/control/taylor.py, on scalar series of order
    ORDER (c[k] = f^(k)(t) / k!), in the same order of operations, except that a Cauchy product sums
    its terms in a plain loop where taylor.py does one matrix product (BLAS may sum in another order).
-
-   Buffers (float64; components/control/reference_native.py mirrors them):
-     p    KIND (0 paper, 1 hover, 2 line, 3 circle), TANGENT (1: heading along the path's tangent,
-          0: fixed), RAMP (ramp_time, 0: none), YAW, FADE (1: fade OFFSET out over the ramp),
-          SPEED, RADIUS, CENTER (3), DIR (3, normalized), OFFSET (3: ramp_from - path(0)),
-          TURN (the start heading's offset that fades out with the ramp; 0: none);
-     t    the time;
-     out  x, v, a, j, s (3 each), R (9, row-major), Omega, dOmega, ddOmega, dddOmega (3 each):
-          the block's output order.
    Reentrant: no global or static mutable state. */
 #include <math.h>
 
-enum { REF_OK = 0, REF_BAD_KIND = 1 };
+#include "trajectory.h"
+
 enum { ORDER = 4, N = ORDER + 1 };
-enum { K_PAPER, K_HOVER, K_LINE, K_CIRCLE };
-enum { P_KIND, P_TANGENT, P_RAMP, P_YAW, P_FADE, P_SPEED, P_RADIUS, P_CENTER, P_DIR = P_CENTER + 3,
-       P_OFFSET = P_DIR + 3, P_TURN = P_OFFSET + 3, NP = P_TURN + 1 };
-enum { O_X = 0, O_R = 15, O_OMEGA = 24, NOUT = 36 };
 
 static const double PI = 3.141592653589793;
 /* the integral of the smoothstep s(x), and 1 - S(x) (reference.py's _PHI, _FADE) */
 static const double PHI[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 7.0, -14.0, 10.0, -2.5};
 static const double FADE[10] = {1.0, 0.0, 0.0, 0.0, 0.0, -126.0, 420.0, -540.0, 315.0, -70.0};
 static const double FACTORIAL[N] = {1.0, 1.0, 2.0, 6.0, 24.0};
-
-int reference_layout(double *sizes) {
-    sizes[0] = NP; sizes[1] = NOUT;
-    return REF_OK;
-}
 
 static void constant(double x, int n, double *out) {
     out[0] = x;
@@ -116,11 +99,11 @@ static void fade(double t, double ramp, double *out) {
 }
 
 /* Trajectory.path: position pos[i][k] and tangent tan[i][k] (i = 0, 1 only: the heading's) */
-static int path(const double *p, const double *phi, double pos[3][N], double tan[2][N]) {
+static int path(const TrajectoryParams *p, const double *phi, double pos[3][N], double tan[2][N]) {
     double u[N], s[N], c[N], s2[N], c2[N];
-    const double *ctr = p + P_CENTER, *d = p + P_DIR;
-    switch ((int)p[P_KIND]) {
-    case K_PAPER:
+    const double *ctr = p->center, *d = p->direction;
+    switch (p->kind) {
+    case TRAJ_PAPER:
         scale(phi, 0.4 * PI, N, u);
         sin_cos(u, s, c);
         scale(phi, 0.2 * PI, N, u);
@@ -130,34 +113,34 @@ static int path(const double *p, const double *phi, double pos[3][N], double tan
         constant(5.0, N, pos[2]);
         scale(c, 0.48 * PI, N, tan[0]);
         scale(s2, -0.84 * PI, N, tan[1]);
-        return REF_OK;
-    case K_HOVER:
+        return TRAJ_OK;
+    case TRAJ_HOVER:
         for (int i = 0; i < 3; i++) constant(ctr[i], N, pos[i]);
         constant(1.0, N, tan[0]);
         constant(0.0, N, tan[1]);
-        return REF_OK;
-    case K_LINE:
+        return TRAJ_OK;
+    case TRAJ_LINE:
         for (int i = 0; i < 3; i++) {
-            for (int k = 0; k < N; k++) pos[i][k] = phi[k] * p[P_SPEED] * d[i];
+            for (int k = 0; k < N; k++) pos[i][k] = phi[k] * p->speed * d[i];
             pos[i][0] = pos[i][0] + ctr[i];
         }
         for (int i = 0; i < 2; i++) constant(d[i], N, tan[i]);
-        return REF_OK;
-    case K_CIRCLE: {
-        double w = p[P_SPEED] / p[P_RADIUS], sign = w >= 0.0 ? 1.0 : -1.0;
+        return TRAJ_OK;
+    case TRAJ_CIRCLE: {
+        double w = p->speed / p->radius, sign = w >= 0.0 ? 1.0 : -1.0;
         scale(phi, w, N, u);
         sin_cos(u, s, c);
-        scale(c, p[P_RADIUS], N, pos[0]);
+        scale(c, p->radius, N, pos[0]);
         pos[0][0] = pos[0][0] + ctr[0];
-        scale(s, p[P_RADIUS], N, pos[1]);
+        scale(s, p->radius, N, pos[1]);
         pos[1][0] = pos[1][0] + ctr[1];
         constant(ctr[2], N, pos[2]);
         scale(s, -sign, N, tan[0]);
         scale(c, sign, N, tan[1]);
-        return REF_OK;
+        return TRAJ_OK;
     }
     default:
-        return REF_BAD_KIND;
+        return TRAJ_BAD_KIND;
     }
 }
 
@@ -177,33 +160,35 @@ static void atan2_series(const double *y, const double *x, double *theta) {
     for (int k = 0; k < M; k++) theta[k + 1] = rate[k] / (k + 1);
 }
 
-int reference_evaluate(const double *p, const double *t, double *out) {
+int trajectory_evaluate(const TrajectoryParams *p, double t, RefSignals *out) {
     double phi[N], pos[3][N], tan[2][N], psi[N], f[N];
-    warped_time(*t, p[P_RAMP], phi);
-    if (path(p, phi, pos, tan)) return REF_BAD_KIND;
-    if (p[P_FADE] != 0.0 || p[P_TURN] != 0.0) fade(*t, p[P_RAMP], f);
-    if (p[P_FADE] != 0.0) {
+    double *derivs[N] = {out->x, out->v, out->a, out->j, out->s};
+    double *rates[ORDER] = {out->Omega, out->dOmega, out->ddOmega, out->dddOmega};
+    warped_time(t, p->ramp_time, phi);
+    if (path(p, phi, pos, tan)) return TRAJ_BAD_KIND;
+    if (p->fade || p->turn != 0.0) fade(t, p->ramp_time, f);
+    if (p->fade) {
         for (int i = 0; i < 3; i++)
-            for (int k = 0; k < N; k++) pos[i][k] = pos[i][k] + f[k] * p[P_OFFSET + i];
+            for (int k = 0; k < N; k++) pos[i][k] = pos[i][k] + f[k] * p->offset[i];
     }
     for (int k = 0; k < N; k++)
-        for (int i = 0; i < 3; i++) out[O_X + 3 * k + i] = pos[i][k] * FACTORIAL[k];
-    if (p[P_TANGENT] != 0.0) {
+        for (int i = 0; i < 3; i++) derivs[k][i] = pos[i][k] * FACTORIAL[k];
+    if (p->tangent) {
         atan2_series(tan[1], tan[0], psi);
-        if (p[P_TURN] != 0.0)
-            for (int k = 0; k < N; k++) psi[k] = psi[k] + f[k] * p[P_TURN];
+        if (p->turn != 0.0)
+            for (int k = 0; k < N; k++) psi[k] = psi[k] + f[k] * p->turn;
         for (int k = 0; k < N; k++) psi[k] = psi[k] * FACTORIAL[k];
-        psi[0] = psi[0] + p[P_YAW];
+        psi[0] = psi[0] + p->yaw;
     } else {
-        constant(p[P_YAW], N, psi);
+        constant(p->yaw, N, psi);
     }
-    double c = cos(psi[0]), s = sin(psi[0]), *R = out + O_R;
-    R[0] = c;   R[1] = -s;  R[2] = 0.0;
-    R[3] = s;   R[4] = c;   R[5] = 0.0;
-    R[6] = 0.0; R[7] = 0.0; R[8] = 1.0;
+    double c = cos(psi[0]), s = sin(psi[0]);
+    double R[3][3] = {{c, -s, 0.0}, {s, c, 0.0}, {0.0, 0.0, 1.0}};
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) out->R[i][k] = R[i][k];
     for (int k = 1; k < N; k++) {
-        double *w = out + O_OMEGA + 3 * (k - 1);
+        double *w = rates[k - 1];
         w[0] = 0.0; w[1] = 0.0; w[2] = psi[k];
     }
-    return REF_OK;
+    return TRAJ_OK;
 }

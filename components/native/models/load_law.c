@@ -1,7 +1,7 @@
 /* The load controller of components/control/load.py in C: LoadLaw.__call__(s, reference_series(d))
-   with the LoadController block's input checks, from the block's raw inputs to its flat outputs.
+   with the LoadController block's input checks (load_law.h declares the structs).
 
-   The numpy implementation is the reference; tests/test_control_load_native.py holds the two
+   The numpy implementation is the reference; tests/test_native_load_controller.py holds the two
    together. The formulas are load.py's, in the same order where the order is load.py's own (which
    operand is added first, where a factor is applied); the sums inside numpy's matrix products and
    Cauchy products have no order this code could copy, so the results agree to rounding, not bits.
@@ -10,68 +10,30 @@
    Coefficient k of a product needs coefficients 0..k of its factors only, so LoadLaw.flow (which
    recomputes the allocation on series one order longer at each step of its loop) is one pass over
    k here: allocation coefficient k, then closed-loop accelerations coefficient k, which give the
-   load state's coefficient k + 1.
+   load state's coefficient k + 1. No state survives a call. */
+#include <string.h>
 
-   Layouts (components/control/load_native.py builds them and checks them against load_sizes):
-   par   n, accel_measured (0: "model", 1: "measured"), MANIFOLD_TOL, MU_MIN, m_L, m_Q, L, g,
-         k_x, k_v, k_R, k_Omega, k_q, k_omega, J_L[9], J_inv[9], r[n][3], P_pinv[3n][6]
-         (matrices row-major; P_pinv = P^T (P P^T)^-1 and J_inv as LoadLaw computes them)
-   in    the block's inputs in interface order: load.x, v, R[9], Omega, a, dOmega; per cable j
-         q_j, omega_j; ref.x, v, a, j, s, R[9], Omega, dOmega, ddOmega, dddOmega
-   out   the block's outputs in OUTPUTS order: u, q_d, w_d, dw_d, mu_d, mu, e_q, e_omega (n x 3
-         each, row j for cable j), then e_x, e_v, e_R, e_Omega, F, M, a, dOmega (3 each)
-   work  scratch of nwork doubles (load_sizes), owned by the caller: no state survives a call. */
+#include "linalg.h"
+#include "model.h"
+#include "load_law.h"
+#include "plant_params.h"
 #include "vec3.h"
 
 #define ORDER 2            /* q_d to its second time derivative, as LoadLaw.flow's default */
 #define NC (ORDER + 1)     /* coefficients of a series */
 
-/* return codes */
-enum {
-    LOAD_OK = 0,
-    LOAD_INPUT_NOT_FINITE = 1,   /* a NaN or Inf among the inputs */
-    LOAD_OFF_MANIFOLD = 2,       /* load.R, ref.R or a q_j off its manifold, or within MARGIN of the limit */
-    LOAD_OUTPUT_NOT_FINITE = 3,
-    LOAD_BAD_LAYOUT = 4          /* n is not a cable count this file can lay out */
-};
-
-/* par */
-enum { P_N, P_MEASURED, P_TOL, P_MU_MIN, P_M_L, P_M_Q, P_L, P_G, P_KX, P_KV, P_KR, P_KOM, P_KQ, P_KW,
-       P_J, P_JINV = P_J + 9, P_R = P_JINV + 9 };
-/* in: the load, then 6 per cable, then the reference */
-enum { I_X = 0, I_V = 3, I_R = 6, I_OM = 15, I_A = 18, I_DOM = 21, I_CABLES = 24 };
-enum { D_X = 0, D_V = 3, D_A = 6, D_J = 9, D_S = 12, D_R = 15, D_OM = 24, D_DOM = 27, D_DDOM = 30,
-       D_DDDOM = 33, D_SIZE = 36 };
-/* out: 8 groups of n x 3, then 8 groups of 3 */
-enum { O_U, O_QD, O_WD, O_DWD, O_MUD, O_MU, O_EQ, O_EW, O_CABLE_GROUPS };
-enum { O_EX, O_EV, O_ER, O_EOM, O_F, O_M, O_A, O_DOM, O_LOAD_GROUPS };
-/* work: nu, mu~, mu (NC x n x 3 each), q_j . mu~_j (NC x n), the cables' series q_j, dq_j (2 x 3 per cable) */
-#define WORK_PER_CABLE (NC * 10 + 6)
-
-/* An input within MARGIN of MANIFOLD_TOL is reported as LOAD_OFF_MANIFOLD whichever side it is
-   on, and the caller decides with components/manifold.py: then this file and numpy never
+/* An input within MARGIN of LOAD_MANIFOLD_TOL is reported as LOAD_OFF_MANIFOLD whichever side it
+   is on, and the caller decides with components/manifold.py: then this file and numpy never
    disagree about an input. The two compute |R^T R - I| and | |q| - 1 | with a few roundings of
    numbers ~1 (1e-15 at most), far inside the margin. */
 #define MARGIN 1e-12
-#define N_LIMIT 1000000    /* any real cable count; keeps the sizes exact in doubles and ints */
 
-static int cables(const double *par) {
-    double n = par[P_N];
-    return (n >= 1.0 && n <= N_LIMIT && n == (double)(int)n) ? (int)n : 0;
-}
-
-static int par_size(int n) { return P_R + 21 * n; }
-static int in_size(int n) { return I_CABLES + 6 * n + D_SIZE; }
-static int out_size(int n) { return 3 * n * O_CABLE_GROUPS + 3 * O_LOAD_GROUPS; }
-
-/* sizes = {par, in, out, work} for n = par[0] */
-int load_sizes(const double *par, double *sizes) {
-    int n = cables(par);
-    if (!n) return LOAD_BAD_LAYOUT;
-    sizes[0] = par_size(n);
-    sizes[1] = in_size(n);
-    sizes[2] = out_size(n);
-    sizes[3] = WORK_PER_CABLE * n;
+int load_params(LoadParams *p, const double J_L[3][3]) {
+    double work[12];
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) p->J[a][b] = 0.5 * (J_L[a][b] + J_L[b][a]);
+    if (ql_inverse(&p->J[0][0], &p->J_inv[0][0], 3, work)) return LOAD_SINGULAR_INERTIA;
+    ql_allocation_pinv(QL_N, (const double (*)[3])p->r, &p->P_pinv[0][0]);
     return LOAD_OK;
 }
 
@@ -132,12 +94,13 @@ typedef struct {
     double x[NC][3], v[NC][3], a[NC][3], R[NC][9], Om[NC][3], dOm[NC][3];
 } Reference;
 
-static void reference_series(const double *d, Reference *ref) {
+static void reference_series(const RefSignals *d, Reference *ref) {
     static const double fact[] = {1.0, 1.0, 2.0, 6.0, 24.0};
+    const double *pos[5] = {d->x, d->v, d->a, d->j, d->s}, *rates[4] = {d->Omega, d->dOmega, d->ddOmega, d->dddOmega};
     double X[5][3], W[4][3], rate[9];
     for (int i = 0; i < 3; i++) {
-        for (int k = 0; k < 5; k++) X[k][i] = d[D_X + 3 * k + i] / fact[k];    /* Taylor.from_derivs */
-        for (int k = 0; k < 4; k++) W[k][i] = d[D_OM + 3 * k + i] / fact[k];
+        for (int k = 0; k < 5; k++) X[k][i] = pos[k][i] / fact[k];            /* Taylor.from_derivs */
+        for (int k = 0; k < 4; k++) W[k][i] = rates[k][i] / fact[k];
         for (int k = 0; k < NC; k++) {
             double v1 = X[k + 2][i] * (k + 2);                                 /* V = X.d(), coefficient k + 1 */
             ref->x[k][i] = X[k][i];
@@ -147,7 +110,7 @@ static void reference_series(const double *d, Reference *ref) {
             ref->dOm[k][i] = W[k + 1][i] * (k + 1);
         }
     }
-    for (int e = 0; e < 9; e++) ref->R[0][e] = d[D_R + e];                   /* rotation_series */
+    memcpy(ref->R[0], d->R, sizeof ref->R[0]);                               /* rotation_series */
     for (int k = 0; k < ORDER; k++) {
         cauchy_rate((const double (*)[9])ref->R, (const double (*)[3])W, k, rate);
         for (int e = 0; e < 9; e++) ref->R[k + 1][e] = rate[e] / (k + 1);
@@ -155,18 +118,6 @@ static void reference_series(const double *d, Reference *ref) {
 }
 
 /* -- the law -------------------------------------------------------------------------------------- */
-typedef struct {
-    int n, measured;
-    double mu_min, m_L, m_Q, L, g, k_x, k_v, k_R, k_Om, k_q, k_w;
-    const double *J, *J_inv, *r, *P_pinv;
-} Params;
-
-static Params unpack(const double *par, int n) {
-    Params p = {n, par[P_MEASURED] != 0.0, par[P_MU_MIN], par[P_M_L], par[P_M_Q], par[P_L], par[P_G],
-                par[P_KX], par[P_KV], par[P_KR], par[P_KOM], par[P_KQ], par[P_KW],
-                par + P_J, par + P_JINV, par + P_R, par + P_R + 3 * n};
-    return p;
-}
 
 /* The load state along the closed loop and the allocation's series (LoadLaw.allocate). */
 typedef struct {
@@ -175,12 +126,14 @@ typedef struct {
     double e_x[3], e_v[3], e_R[3], e_Om[3];      /* coefficient 0, for the outputs */
 } Flow;
 
-/* series of n x 3 in work: coefficient k, cable j */
-static inline double *row(double *a, int n, int k, int j) { return a + 3 * (k * n + j); }
+/* The cables' series: nu (allocate), mu~ = R nu, q^T mu~ and mu = q q^T mu~ (advance), each
+   coefficient k, cable j; and each cable's q, dq = omega x q */
+typedef struct {
+    double nu[NC][QL_N][3], mud[NC][QL_N][3], qm[NC][QL_N], mu[NC][QL_N][3];
+    double q[QL_N][2][3];
+} Cables;
 
-/* Coefficient k of F~, M~ (cont2, cont3), the errors and nu = P_pinv [R^T F~; M~], mu~_j = R nu_j. */
-static void allocate(const Params *p, const Reference *ref, Flow *f, int k, double *nu, double *mud) {
-    int n = p->n;
+static void allocate(const LoadParams *p, const Reference *ref, Flow *f, int k, Cables *c) {
     double e_x[3], e_v[3], t[3], D[9], e_R[3], e_Om[3], gyro[3], ff[3], w6[6];
     for (int i = 0; i < 3; i++) {
         e_x[i] = f->x[k][i] - ref->x[k][i];
@@ -197,25 +150,26 @@ static void allocate(const Params *p, const Reference *ref, Flow *f, int k, doub
     v3_scale(0.5, e_R, e_R);
     cauchy_mv((const double (*)[9])f->RtRd, (const double (*)[3])ref->Om, k, f->Omd[k]);
     v3_lin(1.0, f->Om[k], -1.0, f->Omd[k], e_Om);
-    m3_vec(p->J, f->Omd[k], f->JOmd[k]);
+    m3_vec(&p->J[0][0], f->Omd[k], f->JOmd[k]);
     cauchy_cross((const double (*)[3])f->Omd, (const double (*)[3])f->JOmd, k, gyro);
     cauchy_mv((const double (*)[9])f->RtRd, (const double (*)[3])ref->dOm, k, t);
-    m3_vec(p->J, t, ff);
+    m3_vec(&p->J[0][0], t, ff);
     for (int i = 0; i < 3; i++)
-        f->M[k][i] = e_R[i] * -p->k_R - e_Om[i] * p->k_Om + gyro[i] + ff[i];
+        f->M[k][i] = e_R[i] * -p->k_R - e_Om[i] * p->k_Omega + gyro[i] + ff[i];
 
     cauchy_mtv((const double (*)[9])f->R, (const double (*)[3])f->F, k, w6);
     v3_copy(f->M[k], w6 + 3);
-    for (int r = 0; r < 3 * n; r++) {
-        const double *P = p->P_pinv + 6 * r;
-        double s = 0.0;
-        for (int c = 0; c < 6; c++) s += P[c] * w6[c];
-        nu[3 * (k * n) + r] = s;
-    }
-    for (int j = 0; j < n; j++) {                               /* mu~_j = sum_i R_i nu_(k-i),j */
-        double *m = row(mud, n, k, j);
-        m3_vec(f->R[0], row(nu, n, k, j), m);
-        for (int i = 1; i <= k; i++) { m3_vec(f->R[i], row(nu, n, k - i, j), t); v3_add(m, t); }
+    for (int j = 0; j < QL_N; j++)                              /* row 3 j + i of P_pinv gives nu_j[i] */
+        for (int i = 0; i < 3; i++) {
+            const double *P = p->P_pinv[3 * j + i];
+            double s = 0.0;
+            for (int e = 0; e < 6; e++) s += P[e] * w6[e];
+            c->nu[k][j][i] = s;
+        }
+    for (int j = 0; j < QL_N; j++) {                            /* mu~_j = sum_i R_i nu_(k-i),j */
+        double *m = c->mud[k][j];
+        m3_vec(f->R[0], c->nu[k][j], m);
+        for (int i = 1; i <= k; i++) { m3_vec(f->R[i], c->nu[k - i][j], t); v3_add(m, t); }
     }
     if (k == 0) {
         v3_copy(e_x, f->e_x);
@@ -228,34 +182,34 @@ static void allocate(const Params *p, const Reference *ref, Flow *f, int k, doub
 /* Coefficient k of the closed-loop accelerations (LoadLaw.accelerations) when cable j pulls with
    mu_j = q_j q_j^T mu~_j, q the cables' series (order 1), and from them the load state's
    coefficient k + 1 (LoadLaw.flow: the rates v, a, R hat(Omega), dOmega, divided by k + 1). */
-static void advance(const Params *p, Flow *f, int k, const double *q, double *mud, double *qm, double *mu) {
-    int n = p->n;
+static void advance(const LoadParams *p, Flow *f, int k, Cables *c) {
     double a[3] = {0.0, 0.0, 0.0}, torque[3] = {0.0, 0.0, 0.0}, t[3], y[3], JOm[NC][3], gyro[3], rate[9];
-    for (int j = 0; j < n; j++) {
-        double s = 0.0, *m = row(mu, n, k, j);
-        for (int c = 0; c < 3; c++) {                           /* dot(q, mu~): Cauchy per component, then summed */
+    for (int j = 0; j < QL_N; j++) {
+        const double (*q)[3] = c->q[j];                         /* q_j's series, order 1 */
+        double s = 0.0, *m = c->mu[k][j];
+        for (int e = 0; e < 3; e++) {                           /* dot(q, mu~): Cauchy per component, then summed */
             double pc = 0.0;
-            for (int i = 0; i <= k; i++) pc += q[6 * j + 3 * i + c] * row(mud, n, k - i, j)[c];
+            for (int i = 0; i <= k; i++) pc += q[i][e] * c->mud[k - i][j][e];
             s += pc;
         }
-        qm[k * n + j] = s;
-        for (int c = 0; c < 3; c++) {                           /* q * dot(q, mu~) */
+        c->qm[k][j] = s;
+        for (int e = 0; e < 3; e++) {                           /* q * dot(q, mu~) */
             double pc = 0.0;
-            for (int i = 0; i <= k; i++) pc += q[6 * j + 3 * i + c] * qm[(k - i) * n + j];
-            m[c] = pc;
+            for (int i = 0; i <= k; i++) pc += q[i][e] * c->qm[k - i][j];
+            m[e] = pc;
         }
         v3_add(a, m);
-        m3t_vec(f->R[0], row(mu, n, k, j), y);                  /* (R^T mu_j), coefficient k */
-        for (int i = 1; i <= k; i++) { m3t_vec(f->R[i], row(mu, n, k - i, j), t); v3_add(y, t); }
-        v3_cross(p->r + 3 * j, y, t);
+        m3t_vec(f->R[0], c->mu[k][j], y);                       /* (R^T mu_j), coefficient k */
+        for (int i = 1; i <= k; i++) { m3t_vec(f->R[i], c->mu[k - i][j], t); v3_add(y, t); }
+        v3_cross(p->r[j], y, t);
         v3_add(torque, t);
     }
     for (int i = 0; i < 3; i++) a[i] /= p->m_L;
     if (k == 0) a[2] -= p->g;                                   /* - g e3, on the value only */
-    for (int i = 0; i <= k; i++) m3_vec(p->J, f->Om[i], JOm[i]);
+    for (int i = 0; i <= k; i++) m3_vec(&p->J[0][0], f->Om[i], JOm[i]);
     cauchy_cross((const double (*)[3])f->Om, (const double (*)[3])JOm, k, gyro);
     v3_lin(1.0, torque, -1.0, gyro, t);
-    m3_vec(p->J_inv, t, y);                                     /* dOmega, coefficient k */
+    m3_vec(&p->J_inv[0][0], t, y);                                     /* dOmega, coefficient k */
     cauchy_rate((const double (*)[9])f->R, (const double (*)[3])f->Om, k, rate);
     for (int i = 0; i < 3; i++) {
         f->x[k + 1][i] = f->v[k][i] / (k + 1);
@@ -267,15 +221,14 @@ static void advance(const Params *p, Flow *f, int k, const double *q, double *mu
 
 /* The cable outputs of LoadLaw.__call__ for cable j (desired_directions included), given mu~_j's
    series m[k] = coefficient k and the load acceleration dv, dOm used in a_j. */
-static void cable(const Params *p, const double *s, const double *q, const double *w, const double *m0,
-                  const double *m1, const double *m2, const double *dv, const double *dOm, double *out, int j) {
-    int n3 = 3 * p->n;
+static void cable(const LoadParams *p, const LoadMeasured *s, int j, const Cables *c, const double *dv,
+                  const double *dOm, LoadOutputs *out) {
+    const double *q = s->q[j], *w = s->omega[j], *m0 = c->mud[0][j], *m1 = c->mud[1][j], *m2 = c->mud[2][j];
     double mm[NC][3], nrm[NC] = {0.0, 0.0, 0.0}, qs[NC][3], r[3], y[3], t[3], aj[3];
-    double *u = out + n3 * O_U + 3 * j, *qd = out + n3 * O_QD + 3 * j, *wd = out + n3 * O_WD + 3 * j;
-    double *dwd = out + n3 * O_DWD + 3 * j, *mu = out + n3 * O_MU + 3 * j;
-    double *e_q = out + n3 * O_EQ + 3 * j, *e_w = out + n3 * O_EW + 3 * j;
+    double *u = out->u[j], *qd = out->q_d[j], *wd = out->w_d[j], *dwd = out->dw_d[j], *mu = out->mu[j];
+    double *e_q = out->e_q[j], *e_w = out->e_omega[j];
     /* desired_directions: a cable asked for less than MU_MIN keeps its direction */
-    int idle = v3_norm(m0) < p->mu_min;
+    int idle = v3_norm(m0) < LOAD_MU_MIN;
     for (int i = 0; i < 3; i++) {
         mm[0][i] = idle ? -q[i] : m0[i];
         mm[1][i] = idle ? 0.0 : m1[i];
@@ -298,11 +251,11 @@ static void cable(const Params *p, const double *s, const double *q, const doubl
     v3_cross(qd, t, dwd);
     v3_scale(v3_dot(q, m0), q, mu);
     /* a_j = dv + g e3 + R (Omega x (Omega x r_j) + dOmega x r_j) */
-    const double *rj = p->r + 3 * j;
-    v3_cross2(s + I_OM, rj, r);
+    const double *rj = p->r[j];
+    v3_cross2(s->Omega, rj, r);
     v3_cross(dOm, rj, t);
     v3_add(r, t);
-    m3_vec(s + I_R, r, y);
+    m3_vec(&s->R[0][0], r, y);
     for (int i = 0; i < 3; i++) aj[i] = (dv[i] + (i == 2 ? p->g : 0.0)) + y[i];
     double qa = v3_dot(q, aj), w2 = v3_dot(w, w), qwd = v3_dot(q, wd), mQL = p->m_Q * p->L;
     v3_cross(qd, q, e_q);
@@ -311,7 +264,7 @@ static void cable(const Params *p, const double *s, const double *q, const doubl
     double dq[3], inner[3], perp[3], qqa[3];
     v3_cross(w, q, dq);
     v3_cross2(q, dwd, t);
-    for (int i = 0; i < 3; i++) inner[i] = -p->k_q * e_q[i] - p->k_w * e_w[i] - qwd * dq[i] - t[i];
+    for (int i = 0; i < 3; i++) inner[i] = -p->k_q * e_q[i] - p->k_omega * e_w[i] - qwd * dq[i] - t[i];
     v3_cross(q, inner, perp);
     v3_cross2(q, aj, qqa);
     for (int i = 0; i < 3; i++) {
@@ -320,45 +273,38 @@ static void cable(const Params *p, const double *s, const double *q, const doubl
     }
 }
 
-static int law(const double *par, const double *in, double *out, double *work) {
-    int n = cables(par);
-    if (!n) return LOAD_BAD_LAYOUT;
-    Params p = unpack(par, n);
+static int law(const LoadParams *p, const LoadMeasured *s, const RefSignals *d, LoadOutputs *out) {
     Reference ref;
     Flow f;
-    double *nu = work, *mud = work + 3 * NC * n, *mu = work + 6 * NC * n, *qm = work + 9 * NC * n;
-    double *q = work + 10 * NC * n;                             /* q_j at q + 6j, dq_j at q + 6j + 3 */
-    const double *d = in + I_CABLES + 6 * n;
+    Cables c;
     reference_series(d, &ref);
-    v3_copy(in + I_X, f.x[0]);
-    v3_copy(in + I_V, f.v[0]);
-    for (int e = 0; e < 9; e++) f.R[0][e] = in[I_R + e];
-    v3_copy(in + I_OM, f.Om[0]);
-    for (int j = 0; j < n; j++) {                               /* q and dq = omega x q */
-        v3_copy(in + I_CABLES + 6 * j, q + 6 * j);
-        v3_cross(in + I_CABLES + 6 * j + 3, q + 6 * j, q + 6 * j + 3);
+    v3_copy(s->x, f.x[0]);
+    v3_copy(s->v, f.v[0]);
+    memcpy(f.R[0], s->R, sizeof f.R[0]);
+    v3_copy(s->Omega, f.Om[0]);
+    for (int j = 0; j < QL_N; j++) {                            /* q and dq = omega x q */
+        v3_copy(s->q[j], c.q[j][0]);
+        v3_cross(s->omega[j], c.q[j][0], c.q[j][1]);
     }
     for (int k = 0; k < ORDER; k++) {                           /* LoadLaw.flow */
-        allocate(&p, &ref, &f, k, nu, mud);
-        advance(&p, &f, k, q, mud, qm, mu);
+        allocate(p, &ref, &f, k, &c);
+        advance(p, &f, k, &c);
     }
-    allocate(&p, &ref, &f, ORDER, nu, mud);
-    const double *dv = p.measured ? in + I_A : f.v[1], *dOm = p.measured ? in + I_DOM : f.Om[1];
-    for (int j = 0; j < n; j++) {
-        const double *cab = in + I_CABLES + 6 * j;
-        cable(&p, in, cab, cab + 3, row(mud, n, 0, j), row(mud, n, 1, j), row(mud, n, 2, j), dv, dOm, out, j);
-        v3_copy(row(mud, n, 0, j), out + 3 * n * O_MUD + 3 * j);
+    allocate(p, &ref, &f, ORDER, &c);
+    const double *dv = p->measured ? s->a : f.v[1], *dOm = p->measured ? s->dOmega : f.Om[1];
+    for (int j = 0; j < QL_N; j++) {
+        cable(p, s, j, &c, dv, dOm, out);
+        v3_copy(c.mud[0][j], out->mu_d[j]);
     }
-    double *o = out + 3 * n * O_CABLE_GROUPS;
-    v3_copy(f.e_x, o + 3 * O_EX);
-    v3_copy(f.e_v, o + 3 * O_EV);
-    v3_copy(f.e_R, o + 3 * O_ER);
-    v3_copy(f.e_Om, o + 3 * O_EOM);
-    v3_copy(f.F[0], o + 3 * O_F);
-    v3_copy(f.M[0], o + 3 * O_M);
-    v3_copy(dv, o + 3 * O_A);
-    v3_copy(dOm, o + 3 * O_DOM);
-    return all_finite(out, out_size(n)) ? LOAD_OK : LOAD_OUTPUT_NOT_FINITE;
+    v3_copy(f.e_x, out->e_x);
+    v3_copy(f.e_v, out->e_v);
+    v3_copy(f.e_R, out->e_R);
+    v3_copy(f.e_Om, out->e_Omega);
+    v3_copy(f.F[0], out->F);
+    v3_copy(f.M[0], out->M);
+    v3_copy(dv, out->a);
+    v3_copy(dOm, out->dOmega);
+    return all_finite((const double *)out, sizeof *out / sizeof(double)) ? LOAD_OK : LOAD_OUTPUT_NOT_FINITE;
 }
 
 /* -- input checks (LoadController.inputs and input_problem) ------------------------------------------ */
@@ -376,28 +322,26 @@ static int clearly_rotation(const double *R, double tol) {
     return err <= tol - MARGIN && det3(R) > 0.0;
 }
 
+
 static int clearly_unit(const double *q, double tol) { return fabs(v3_norm(q) - 1.0) <= tol - MARGIN; }
 
-static int check(const double *par, const double *in) {
-    int n = cables(par);
-    if (!n) return LOAD_BAD_LAYOUT;
-    if (!all_finite(in, in_size(n))) return LOAD_INPUT_NOT_FINITE;
-    double tol = par[P_TOL];
-    if (!clearly_rotation(in + I_R, tol) || !clearly_rotation(in + I_CABLES + 6 * n + D_R, tol))
+static int check(const LoadMeasured *s, const RefSignals *d) {
+    if (!all_finite((const double *)s, sizeof *s / sizeof(double)) ||
+        !all_finite((const double *)d, sizeof *d / sizeof(double)))
+        return LOAD_INPUT_NOT_FINITE;
+    if (!clearly_rotation(&s->R[0][0], LOAD_MANIFOLD_TOL) || !clearly_rotation(&d->R[0][0], LOAD_MANIFOLD_TOL))
         return LOAD_OFF_MANIFOLD;
-    for (int j = 0; j < n; j++)
-        if (!clearly_unit(in + I_CABLES + 6 * j, tol)) return LOAD_OFF_MANIFOLD;
+    for (int j = 0; j < QL_N; j++)
+        if (!clearly_unit(s->q[j], LOAD_MANIFOLD_TOL)) return LOAD_OFF_MANIFOLD;
     return LOAD_OK;
 }
 
 /* -- exported --------------------------------------------------------------------------------------- */
-/* The block's evaluate: the checks, then the law; the outputs are written only if the checks pass. */
-int load_evaluate(const double *par, const double *in, double *out, double *work) {
-    int rc = check(par, in);
-    return rc ? rc : law(par, in, out, work);
+int load_evaluate(const LoadParams *p, const LoadMeasured *s, const RefSignals *d, LoadOutputs *out) {
+    int rc = check(s, d);
+    return rc ? rc : law(p, s, d, out);
 }
 
-/* The law alone (inputs known finite; on their manifolds by the caller's judgement). */
-int load_law(const double *par, const double *in, double *out, double *work) {
-    return law(par, in, out, work);
+int load_law(const LoadParams *p, const LoadMeasured *s, const RefSignals *d, LoadOutputs *out) {
+    return law(p, s, d, out);
 }
