@@ -95,6 +95,14 @@ KERNEL_DOC = ("which implementation computes the steps: 'native' (compiled C, co
               "'numpy' (the reference implementation; same results to rounding)")
 
 
+def check_kernel(value) -> str:
+    """What the C models say of a `kernel` that is not one of KERNELS, after their own parameters."""
+    from .errors import ParameterError
+    if value not in KERNELS:
+        raise ParameterError("kernel", f"{value!r} is not one of {', '.join(KERNELS)}")
+    return value
+
+
 def kernel_variable(default: str = "native") -> Variable:
     """The `kernel` parameter: read by the backends when they set an instance up, never by a block."""
     return Variable("kernel", "parameter", default, "", KERNEL_DOC, "String")

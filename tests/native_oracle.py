@@ -6,6 +6,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from components.errors import ParameterError
+from components.interface import check_kernel
 from fmus.registry import make_block
 
 DISCARD = 2                 # fmi2Discard
@@ -58,11 +59,8 @@ def fmu_error(inst, call) -> str:
 def assert_refused_alike(name: str, inst, parameters: dict) -> None:
     """The block refuses `parameters` at initialisation, and exitInitializationMode of `inst` (set up
     with them) fails with the same message, worded as the Python adapter logged it."""
-    b = oracle(name, parameters.get("kernel", "native"), **{k: v for k, v in parameters.items() if k != "kernel"})
-    with pytest.raises(ParameterError) as e:
-        b.initialize(0.0)
     assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
-        f"{name}.exit_initialization_mode failed: ParameterError: {e.value}"
+        f"{name}.exit_initialization_mode failed: ParameterError: {block_refusal(name, parameters)}"
 
 
 def assert_numpy_refused(name: str, inst) -> None:
@@ -83,3 +81,18 @@ def assert_state_reruns(inst, saved, fmu_path, open_fmu, run) -> list:
     assert run(twin) == first
     return first
 
+
+# -- the oracle's word on parameters that include `kernel` (the C models' selector, which the blocks ignore)
+
+def block_refusal(name: str, parameters: dict) -> str:
+    """The ParameterError message a C model gives for `parameters`: the block's, or, if the block takes
+    them, the check of `kernel` (which every C model checks after the block's own parameters)."""
+    kernel = parameters.get("kernel", "native")
+    b = oracle(name, kernel, **{k: v for k, v in parameters.items() if k != "kernel"})
+    try:
+        b.initialize(0.0)
+    except ParameterError as e:
+        return str(e)
+    with pytest.raises(ParameterError) as e:
+        check_kernel(kernel)
+    return str(e.value)

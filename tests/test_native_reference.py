@@ -1,12 +1,8 @@
-"""The native Reference FMU (components/native/models/reference.c around reference.c) against the Python
+"""The native Reference FMU (components/native/models/reference.c around trajectory.c) against the Python
 block, the oracle: the published trajectory, every parameter message, the FMU state.
 
-Against kernel = "native" the outputs are the same bits: the C model builds reference.c's parameters
-with the operations ReferenceKernel does them in (the line's direction divided by its norm, the
-smooth start's offset ramp_from - path(0) from path()'s own expressions at phi = 0), and numpy's
-norm of a 3-vector sums d.d in the order C does (equal on 1e5 random vectors of 1e-5 to 1e5).
-Against kernel = "numpy" (Trajectory.evaluate): tests/test_reference.py's bound, TOL units of
-rounding times each output's scale, for the same reason as there (libm, summation order).
+Against the block (Trajectory.evaluate): tests/test_reference.py's bound, TOL units of rounding
+times each output's scale, for the same reason as there (libm, summation order).
 """
 from __future__ import annotations
 
@@ -44,11 +40,49 @@ def schedule(rng, ramp_time: float) -> list[tuple[float, float]]:
     return [(float(t), float(t1 - t)) for t, t1 in zip(times, times[1:])]
 
 
+def published(inst, block, t0: float, times) -> tuple[np.ndarray, np.ndarray]:
+    """The FMU's and the block's outputs (grouped) at t0, then at each of `times` (increasing, > t0) as
+    the end of a step from the one before."""
+    got, ref = [grouped(inst.reals(OUT_NAMES))], [grouped([block.get(x) for x in OUT_NAMES])]
+    for t, t1 in zip([t0, *times], times):
+        inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=t1 - t)
+        block.step(t, t1 - t)
+        got.append(grouped(inst.reals(OUT_NAMES)))
+        ref.append(grouped([block.get(x) for x in OUT_NAMES]))
+    return np.array(got), np.array(ref)
+
+
+def test_native_matches_numpy_on_random_trajectories(native):
+    """300 seeded trajectories, each at t <= 0, at and just before the end of the ramp, 1000 s, and 100
+    random times up to 10 s after the ramp; a refused trajectory raises the same error on both."""
+    worst, refused = 0.0, 0
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        params = random_trajectory(rng)
+        T = params["ramp_time"]
+        times = np.unique(np.concatenate([[-1.0, 0.0, T, T * (1 - 1e-12), 1e3], rng.uniform(-0.5, T + 10.0, 100)]))
+        inst, b = native(float(times[0]), **params), block("numpy", **params)
+        try:
+            b.initialize(float(times[0]))
+        except ParameterError as e:
+            assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
+                f"{NAME}.exit_initialization_mode failed: ParameterError: {e}"
+            refused += 1
+            continue
+        inst.fmu.exitInitializationMode()
+        got, ref = published(inst, b, float(times[0]), [float(t) for t in times[1:]])
+        d = np.max(np.abs(got - ref), axis=(0, 2)) / scales(params, ref) / U
+        worst = max(worst, float(np.max(d)))
+        inst.fmu.terminate()
+    assert 0 < refused < 60
+    assert worst <= TOL, worst
+
+
 @pytest.mark.parametrize("seed", range(0, 120, 10))
 def test_published_trajectories_equal_the_blocks(native, seed):
     """Seeds seed .. seed + 9 of random trajectories (every kind and heading, smooth starts from a point or
-    not), published at the start time and after each of ~30 steps: the same bits as kernel = "native",
-    within TOL U of each output's scale of kernel = "numpy". A refused trajectory is refused alike."""
+    not), published at the start time and after each of ~30 steps: within TOL U of each output's scale of
+    the block's. A refused trajectory is refused alike."""
     worst = 0.0
     for s in range(seed, seed + 10):
         rng = np.random.default_rng(s)
@@ -56,7 +90,7 @@ def test_published_trajectories_equal_the_blocks(native, seed):
         steps = schedule(rng, params["ramp_time"])
         t0 = steps[0][0]
         inst = native(t0, **params)
-        oracles = {kernel: block(kernel, **params) for kernel in ("native", "numpy")}
+        oracles = {"numpy": block("numpy", **params)}
         try:
             for b in oracles.values():
                 b.initialize(t0)
@@ -72,7 +106,6 @@ def test_published_trajectories_equal_the_blocks(native, seed):
             for k, b in oracles.items():
                 b.step(t, h)
                 ref[k].append([b.get(x) for x in OUT_NAMES])
-        assert got == ref["native"], s
         g = np.array([grouped(v) for v in got])
         r = np.array([grouped(v) for v in ref["numpy"]])
         worst = max(worst, float(np.max(np.max(np.abs(g - r), axis=(0, 2)) / scales(params, r) / U)))

@@ -1,5 +1,6 @@
 """Reference trajectories: analytic derivatives, attitudes on SO(3), smooth start, bad parameters; the
-compiled kernel (kernel = "native") against Trajectory.evaluate (the numpy reference)."""
+tolerance and the random trajectories that hold the C model to Trajectory.evaluate (the numpy
+reference) in tests/test_native_reference.py."""
 from __future__ import annotations
 
 import math
@@ -144,14 +145,13 @@ def _outputs(b):
     return [b.get(v.name) for v in b.interface.of("output")]
 
 
-@pytest.mark.parametrize("kernel", ["native", "numpy"])
-def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back(kernel):
-    """numpy: Trajectory.evaluate exactly; native: to the tolerance of the tests below (R: 1e-15)."""
+def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back():
+    """Trajectory.evaluate exactly (the C model to TOL: tests/test_native_reference.py)."""
     b = Reference()
-    for k, v in (("trajectory", "circle"), ("ramp_time", 1.0), ("radius", 2.0), ("kernel", kernel)):
+    for k, v in (("trajectory", "circle"), ("ramp_time", 1.0), ("radius", 2.0)):
         b.set(k, v)
     b.initialize(0.5)
-    traj, atol = b.trajectory(), 0.0 if kernel == "numpy" else 1e-15
+    traj, atol = b.trajectory(), 0.0
     assert np.allclose([b.get(k) for k in vec("ref.x")], traj.evaluate(0.5)["x"], rtol=0, atol=atol)
     b.step(0.5, 0.01)
     assert np.allclose([b.get(k) for k in mat("ref.R")], traj.evaluate(0.51)["R"].ravel(), rtol=0, atol=atol)
@@ -169,7 +169,7 @@ def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back(k
         assert again == first
 
 
-# -- the native kernel against numpy ---------------------------------------------------------------
+# -- the C model against numpy (tests/test_native_reference.py) -------------------------------------
 # Both run the same Taylor arithmetic in the same order; they differ where numpy's libm (sin, cos,
 # arctan2) or its matrix-product summation differ from C's: by rounding. The tolerance on an output
 # of derivative order k (x, R: 0 ... s, dddOmega: 4) is TOL U times its scale, U = 2.2e-16:
@@ -201,22 +201,6 @@ def random_trajectory(rng) -> dict:
     return p
 
 
-def published(params: dict, kernel: str, times) -> np.ndarray | tuple:
-    """Outputs (times x groups x components, R padded) of a block on `kernel`, or its error."""
-    b = Reference()
-    for k, x in {**params, "kernel": kernel}.items():
-        b.set(k, x)
-    try:
-        b.initialize(0.0)
-    except ParameterError as e:
-        return type(e), e.name, str(e)
-    out = []
-    for t in times:
-        b.publish(float(t))
-        out.append([[b.values[x] for x in names] + [0.0] * (9 - len(names)) for _, names in GROUPS])
-    return np.array(out)
-
-
 def scales(params: dict, ref: np.ndarray) -> np.ndarray:
     T = params["ramp_time"]
     path_rate = {"paper": 0.4 * np.pi, "circle": abs(params["speed"]) / params["radius"]}.get(params["trajectory"], 0.0)
@@ -226,30 +210,11 @@ def scales(params: dict, ref: np.ndarray) -> np.ndarray:
                     + [(1.0 + W)**k for k in range(1, 5)])
 
 
-def test_native_matches_numpy_on_random_trajectories():
-    """300 seeded trajectories, each at t <= 0, at and just before the end of the ramp, 1000 s, and 100
-    random times up to 10 s after the ramp; a refused trajectory raises the same error on both."""
-    worst, refused = 0.0, 0
-    for seed in range(300):
-        rng = np.random.default_rng(seed)
-        params = random_trajectory(rng)
-        T = params["ramp_time"]
-        times = np.concatenate([[-1.0, 0.0, T, T * (1 - 1e-12), 1e3], rng.uniform(-0.5, T + 10.0, 100)])
-        ref, got = published(params, "numpy", times), published(params, "native", times)
-        if isinstance(ref, tuple):
-            assert got == ref
-            refused += 1
-            continue
-        d = np.max(np.abs(got - ref), axis=(0, 2)) / scales(params, ref) / U
-        worst = max(worst, float(np.max(d)))
-    assert 0 < refused < 60
-    assert worst <= TOL, worst
-
-
-def test_kernel_parameter():
+def test_kernel_parameter_is_the_backends_choice():
+    """The block is the numpy implementation whatever `kernel` says (the C model refuses a bad one:
+    tests/test_native_reference.py)."""
     assert Reference.interface["kernel"].start == "native"
     b = Reference()
     b.set("kernel", "fortran")
-    with pytest.raises(ParameterError) as e:
-        b.initialize(0.0)
-    assert e.value.name == "kernel"
+    b.initialize(0.0)
+    assert b.get("ref.x[3]") == 5.0

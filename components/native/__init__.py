@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, QuadloadError
-from ..interface import KERNELS, kernel_variable  # noqa: F401 - kernel_variable: for the plant
+from ..errors import QuadloadError
+from ..interface import check_kernel, kernel_variable  # noqa: F401 - for the plant
 
 HERE = Path(__file__).resolve().parent
 CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
@@ -40,12 +40,6 @@ LIBS = ("-lm",)
 
 class NativeUnavailable(QuadloadError):
     """A compiled kernel is asked for and can be neither found nor built."""
-
-
-def check_kernel(value) -> str:
-    if value not in KERNELS:
-        raise ParameterError("kernel", f"{value!r} is not one of {', '.join(KERNELS)}")
-    return value
 
 
 def sources(src: Path = HERE) -> list[Path]:

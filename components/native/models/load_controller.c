@@ -62,15 +62,16 @@ static int plant_checks(const Reals *r, QlProblemFn problem, void *ctx) {
 }
 
 int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
-    int bad = ql_check_kernel(problem, ctx, m->s.kernel) + plant_checks(&m->r, problem, ctx);
+    int bad = plant_checks(&m->r, problem, ctx);
 #define CHECK_GAIN_(name) bad += check_gain(problem, ctx, #name, m->r.name);
     GAINS(CHECK_GAIN_)
 #undef CHECK_GAIN_
     bad += ql_check_choice(problem, ctx, "accel_source", "", m->s.accel_source, ACCEL_SOURCES) < 0;
     bad += ql_check_choice(problem, ctx, "start_check", "", m->s.start_check, START_MODES) < 0;
-    return bad + ql_check_positive(problem, ctx, "start_check.distance", m->r.start_check_distance, 0) +
+    bad += ql_check_positive(problem, ctx, "start_check.distance", m->r.start_check_distance, 0) +
            ql_check_positive(problem, ctx, "start_check.angle", m->r.start_check_angle, 0) +
            ql_check_positive(problem, ctx, "start_check.tension", m->r.start_check_tension, 0);
+    return bad + ql_check_kernel(problem, ctx, m->s.kernel);     /* the backends' choice, after the block's own */
 }
 
 /* LoadController.law(): the parameters of LoadLaw */
