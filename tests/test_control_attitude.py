@@ -1,11 +1,10 @@
 """Quadrotor attitude controller (Lee et al. 2010): convergence with J_Q dynamics, thrust-axis
 tracking, the differentiated desired rates, zero thrust, limits, bad parameters, roll-back.
-Every test runs with both kernels (native C and the numpy reference); test_control_attitude_native.py
-holds the two to each other step by step."""
+The block is the numpy reference; tests/test_native_attitude_controller.py holds the C model to it
+step by step."""
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import pytest
@@ -19,19 +18,8 @@ from components.plant.params import DEFAULT_J_Q
 J = DEFAULT_J_Q
 H = 1e-3
 E1 = np.array([1.0, 0.0, 0.0])
-KERNEL = "native"               # set by the fixture `kernel` for each test
-
-
-@pytest.fixture(autouse=True, params=["native", "numpy"])
-def kernel(request, monkeypatch):
-    monkeypatch.setattr(sys.modules[__name__], "KERNEL", request.param)
-    return request.param
-
-
 def controller() -> AttitudeController:
-    b = AttitudeController()
-    b.set("kernel", KERNEL)
-    return b
+    return AttitudeController()
 
 
 def rigid_body(R, Om, M, h, substeps=4):

@@ -1,4 +1,6 @@
-"""The AttitudeController's C kernel (kernel = "native") against the numpy reference (kernel = "numpy").
+"""The bound that holds the AttitudeController's C model (attitude_law.c; run as the native FMU by
+tests/test_native_attitude_controller.py) to the block, the numpy reference, and the random
+sequences it is held on.
 
 Both run the same formulas in the same order, so they differ by rounding only: numpy's 3x3 products and
 norms may sum in another order or fuse multiply-adds (BLAS), C does neither (-ffp-contract=off).
@@ -31,8 +33,6 @@ import numpy as np
 import pytest
 
 from components.control.attitude import PARALLEL_TOL, AttitudeController
-from components.control.attitude_native import N_MEMORY, ROTATION_FLAG_TOL, AttitudeKernel, memory_dict
-from components.errors import NumericalError, ParameterError
 from components.interface import mat, vec
 from components.manifold import MANIFOLD_TOL, expm_so3, normalize
 from fmus.adapter import decode, encode
@@ -42,6 +42,7 @@ TOL = 32                          # in units of U, on the scales of the module d
 COND_MAX = 1e4                    # sequences amplifying rounding by more are left out (module docstring)
 OUTPUTS = [v.name for v in AttitudeController.interface.of("output")]
 HOVER = np.array([0.0, 0.0, 0.755 * 9.81])
+ROTATION_FLAG_TOL = MANIFOLD_TOL - 1e-12    # attitude_law.h: quad.R is flagged for the exact check from here
 
 
 def feed(b, u, R, Om):
@@ -106,9 +107,9 @@ def random_events(rng, n: int, b1: np.ndarray) -> list:
 
 
 def memories(b) -> tuple[dict, dict]:
-    """The differentiator's two memories (before, mem) as the numpy law's dicts, either kernel."""
+    """The differentiator's two memories (before, mem) as the numpy law's dicts."""
     h = b.hidden_state()
-    return tuple(m if isinstance(m, dict) else memory_dict(m) for m in (h["before"], h["mem"]))
+    return h["before"], h["mem"]
 
 
 def run(kernel: str, params: dict, events, t0: float = 0.0):
@@ -186,10 +187,11 @@ def sequence(seed: int, n: int = 60):
     return params, random_events(rng, n, np.array([params[f"b1[{i}]"] for i in (1, 2, 3)]))
 
 
-def test_native_matches_numpy_on_random_sequences():
-    """120 seeded sequences of 60 events, the limits on or off, tau_d 0 or not (module docstring:
-    tolerances, measured maxima, the sequences left out); every branch of the law is taken."""
-    worst, left_out, seen = {}, 0, dict.fromkeys(("M at M_max", "f at f_min", "f at f_max", "u below u_min",
+def test_random_sequences_take_every_branch():
+    """The 120 seeded sequences of 60 events that test_native_attitude_controller.py holds the C model to
+    the block on, the limits on or off, tau_d 0 or not (module docstring: tolerances, measured maxima,
+    the sequences left out): every branch of the law is taken."""
+    left_out, seen = 0, dict.fromkeys(("M at M_max", "f at f_min", "f at f_max", "u below u_min",
                                                    "again", "tau_d = 0", "samples = 3", "fallback heading",
                                                    "small angle"), 0)
     for seed in range(120):
@@ -198,9 +200,6 @@ def test_native_matches_numpy_on_random_sequences():
         if max(conditioning(*m, heading(params))[1] for _, m, *_ in ref) > COND_MAX:
             left_out += 1
             continue
-        _, got = run("native", params, events)
-        for name, d in deviations(params, got, ref).items():
-            worst[name] = max(worst.get(name, 0.0), d)
         for (out, mems, _, u, _), (kind, *_) in zip(ref, events):
             M = np.array([out[k] for k in vec("quad.M")])
             seen["M at M_max"] += bool(params.get("M_max")) and np.max(np.abs(M)) == params["M_max"]
@@ -214,21 +213,6 @@ def test_native_matches_numpy_on_random_sequences():
         seen["small angle"] += sum(0.0 < rotation_angle(*m) < 1e-4 for _, m, *_ in ref)
     assert left_out <= 3, left_out
     assert min(seen.values()) >= 20, seen                 # every branch was taken, many times
-    assert max(worst.values()) <= TOL, worst
-
-
-def test_heading_fallbacks_match():
-    """u along the heading b1 = e1 right after hovering: the fallback heading (last R_d's x axis) is along
-    b3 too, so the coordinate axis least aligned with b3 is used (R_d turns by 120 deg); then u along
-    -b1 (the fallback heading), zero (the last direction kept), and back to hover."""
-    us = [HOVER, HOVER, 4.0 * np.eye(3)[0], 4.0 * np.eye(3)[0], -4.0 * np.eye(3)[0], np.zeros(3), HOVER, HOVER]
-    events = [("step", 1e-3, u, np.eye(3), np.array([0.1, -0.2, 0.3])) for u in us]
-    params = dict(k_R=0.6, k_Omega=0.12, eps=0.04, tau_d=0.0, u_min=1e-3)
-    _, ref = run("numpy", params, events)
-    _, got = run("native", params, events)
-    assert max(deviations(params, got, ref).values()) <= TOL
-    assert [conditioning(*m, heading(params))[0] for _, m, *_ in ref] == [0, 0, 2, 1, 1, 1, 0, 0]
-    assert np.allclose(ref[2][1][1]["R_d"], [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 def started(kernel: str, steps: int = 3, **params) -> AttitudeController:
@@ -242,37 +226,6 @@ def started(kernel: str, steps: int = 3, **params) -> AttitudeController:
     return b
 
 
-def outcome(call) -> tuple:
-    """(exception type, message) of call(), or (None, its result)."""
-    try:
-        return None, call()
-    except Exception as e:  # noqa: BLE001: the point is to compare whatever is raised
-        return type(e), str(e)
-
-
-@pytest.mark.parametrize("where", ["u[2]", "quad.R[1,3]", "quad.Omega[3]"])
-@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
-def test_non_finite_inputs_raise_the_same_error_and_change_nothing(where, bad):
-    results = {}
-    for kernel in ("native", "numpy"):
-        b = controller(kernel)                          # at initialisation
-        feed(b, HOVER, np.eye(3), np.zeros(3))
-        b.set(where, bad)
-        at_init = outcome(lambda: b.initialize(0.0))
-        b = started(kernel)                             # after three steps
-        b.set(where, bad)
-        later = outcome(lambda: b.step(3e-3, 1e-3))
-        feed(b, HOVER, np.eye(3), np.zeros(3))          # valid again: the failed step left no trace
-        b.step(3e-3, 1e-3)
-        results[kernel] = (at_init, later, outputs(b), memories(b)[1]["samples"])
-    assert results["native"][:2] == results["numpy"][:2]
-    assert results["native"][0] == (NumericalError, "AttitudeController: non-finite input at t = 0 s")
-    assert results["native"][1] == (NumericalError, "AttitudeController: non-finite input at t = 0.004 s")
-    assert results["native"][3] == results["numpy"][3] == 3
-    for k in OUTPUTS:
-        assert results["native"][2][k] == pytest.approx(results["numpy"][2][k], rel=1e-12, abs=1e-12)
-
-
 def scaled(axis: int, err: float) -> np.ndarray:
     """I with one axis scaled so that max |R^T R - I| = err (to rounding)."""
     R = np.eye(3)
@@ -284,53 +237,11 @@ OFF = {"zero": np.zeros((3, 3)), "1.001 I": 1.001 * np.eye(3), "-I": -np.eye(3),
        "just outside": scaled(1, 1.5e-6)}
 
 
-@pytest.mark.parametrize("name", list(OFF))
-def test_attitude_off_so3_same_warning_fallback_and_error(name):
-    """Before the first step completed: the same warning and the fallback outputs (at the desired
-    attitude, not turning); after: the same NumericalError."""
-    R, results = OFF[name], {}
-    for kernel in ("native", "numpy"):
-        b = controller(kernel)
-        feed(b, HOVER + [1.0, 0.5, 0.0], R, np.array([0.3, 0.2, 0.1]))
-        b.initialize(0.0)
-        init = outputs(b)
-        feed(b, HOVER + [1.2, 0.4, 0.0], R, np.array([0.3, 0.2, 0.1]))
-        b.step(0.0, 1e-3)
-        first = outputs(b)
-        said = b.drain_warnings()
-        results[kernel] = (init, first, said, outcome(lambda: b.step(1e-3, 1e-3)))
-    native, ref = results["native"], results["numpy"]
-    assert native[2] == ref[2] and len(ref[2]) == 1 and "quad.R is not a rotation" in ref[2][0]
-    assert native[3] == ref[3] and ref[3][0] is NumericalError and "t = 0.002 s" in ref[3][1]
-    for got, want in zip(native[:2], ref[:2]):
-        for k in OUTPUTS:
-            assert got[k] == pytest.approx(want[k], rel=1e-12, abs=1e-12), k
-
-
-@pytest.mark.parametrize("err, flagged", [(ROTATION_FLAG_TOL + 5e-13, True), (MANIFOLD_TOL - 2e-15, True),
-                                          (0.5 * MANIFOLD_TOL, False)])
-def test_attitude_just_inside_the_tolerance_is_a_rotation_for_both(err, flagged, monkeypatch):
-    """Within 1e-12 of MANIFOLD_TOL the C check flags quad.R and numpy's manifold_problem decides:
-    a rotation, so the law runs on quad.R as given (AttitudeKernel.law), without a warning or error."""
-    calls, law = [], AttitudeKernel.law
-    monkeypatch.setattr(AttitudeKernel, "law", lambda k: calls.append(1) or law(k))
-    R = scaled(2, err)
-    for kernel in ("native", "numpy"):
-        b = started(kernel)
-        feed(b, HOVER, R, np.array([0.3, 0.2, 0.1]))
-        b.step(3e-3, 1e-3)
-        assert b.drain_warnings() == []
-        if kernel == "native":
-            got = outputs(b)
-    for k in OUTPUTS:
-        assert got[k] == pytest.approx(outputs(b)[k], rel=1e-12, abs=1e-12), k
-    assert got["quad.f"] == pytest.approx(HOVER[2] * R[2, 2], rel=1e-15)    # quad.R's thrust axis
-    assert len(calls) == flagged
 
 
 def test_state_round_trip_through_the_fmu_encoding():
-    """get_state, JSON (as the FMU adapter stores it), set_state into the same and a fresh instance:
-    the continuation is identical, and the memory is the numpy kernel's to rounding."""
+    """get_state, JSON (as the python flavour's adapter stores it), set_state into the same and a fresh
+    block: the continuation is identical."""
     def drive(b, k0, k1):
         seen = []
         for k in range(k0, k1):
@@ -339,50 +250,24 @@ def test_state_round_trip_through_the_fmu_encoding():
             seen.append(outputs(b))
         return seen
 
-    b, ref = started("native"), started("numpy")
+    b = started("numpy")
     drive(b, 3, 10)
-    drive(ref, 3, 10)
     state = json.loads(json.dumps(encode(b.get_state())))
-    hidden = state["hidden"]
-    assert [hidden[k]["dtype"] for k in ("before", "mem")] == ["<f8", "<f8"]
-    assert [hidden[k]["shape"] for k in ("before", "mem")] == [[N_MEMORY], [N_MEMORY]]
-    for m_native, m_numpy in zip(memories(b), memories(ref)):
-        assert m_native["samples"] == m_numpy["samples"] == 3 and m_native["t"] == m_numpy["t"]
-        for k in ("R_d", "Omega_d", "dOmega_d", "b3"):
-            np.testing.assert_allclose(m_native[k], m_numpy[k], rtol=0, atol=1e-9)
+    assert memories(b)[1]["samples"] == 3
     first = drive(b, 10, 30)
     for target in (b, AttitudeController()):
         target.set_state(decode(state))
-        assert target.values["kernel"] == "native" and drive(target, 10, 30) == first
+        assert drive(target, 10, 30) == first
     fresh = AttitudeController()                    # a state taken before initialisation
-    fresh.set_state(decode(json.loads(json.dumps(encode(controller("native").get_state())))))
+    fresh.set_state(decode(json.loads(json.dumps(encode(controller("numpy").get_state())))))
     assert not fresh.initialized
 
 
-def test_instances_are_independent():
-    """Two native instances with different gains stepped interleaved: each as when run alone."""
-    params, events = sequence(3, 30)
-    other = dict(params, k_R=2 * params["k_R"])
-    alone = [run("native", p, events)[1] for p in (params, other)]
-    pair = [controller("native", **p) for p in (params, other)]
-    for b in pair:
-        feed(b, *events[0][2:])
-        b.initialize(0.0)
-    t, together = 0.0, [[(outputs(b),) for b in pair]]
-    for kind, h, u, R, Om in events[1:]:
-        for b in pair:
-            feed(b, u, R, Om)
-            if kind == "step":
-                b.step(t, h)
-        t += h if kind == "step" else 0.0
-        together.append([(outputs(b),) for b in pair])
-    for j in range(2):
-        assert [x[0] for x in alone[j]] == [row[j][0] for row in together]
-
-
-def test_kernel_parameter():
+def test_kernel_parameter_is_the_backends_choice():
+    """The block is the numpy implementation whatever `kernel` says (the C model refuses a bad one:
+    tests/test_native_attitude_controller.py)."""
     assert AttitudeController.interface["kernel"].start == "native"
     b = controller("fortran")
-    with pytest.raises(ParameterError) as e:
-        b.initialize(0.0)
-    assert e.value.name == "kernel"
+    feed(b, HOVER, np.eye(3), np.zeros(3))
+    b.initialize(0.0)
+    assert b.get("quad.f") == HOVER[2]

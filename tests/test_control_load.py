@@ -11,7 +11,7 @@ from components.control.load_block import LoadController
 from components.control.reference import Reference, Trajectory
 from components.errors import NumericalError, ParameterError
 from components.manifold import E3, cross, expm_so3, hat, normalize
-from components.native import kernel_variable
+from components.interface import kernel_variable
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.params import PlantParams, allocation_matrix
 from plant_cases import excited_state
@@ -224,7 +224,7 @@ def test_every_input_is_an_output_of_the_plants_or_the_reference_by_name():
         outs = set(plant.interface.names) | set(Reference().interface.names)
         missing = [v.name for v in ctrl.interface.of("input") if v.name not in outs]
         assert not missing
-        # the physical parameters both declare start equal; `kernel` is each block's own implementation
+        # the physical parameters both declare start equal; `kernel` is each instance's own implementation
         shared = [v for v in ctrl.interface.of("parameter")
                   if v.name in plant.interface and v.name != kernel_variable().name]
         assert shared                                   # not vacuous: m_L, J_L, ... are compared
@@ -232,21 +232,18 @@ def test_every_input_is_an_output_of_the_plants_or_the_reference_by_name():
             assert plant.interface[v.name].start == v.start, v.name
 
 
-@pytest.mark.parametrize("kernel", ["numpy", "native"])
-def test_block_equals_the_law_and_rolls_back(kernel):
-    """The numpy kernel is the law exactly; the native one to its tolerance, 1e-12 of the largest
-    |u_j| (tests/test_control_load_native.py). Either rolls back exactly, on itself or a new block."""
+def test_block_equals_the_law_and_rolls_back():
+    """The block is the law exactly (the C model to 1e-12 of the largest |u_j|:
+    tests/test_native_load_controller.py), and rolls back exactly, on itself or a new block."""
     plant, ref, ctrl = ReducedPlant(), Reference(), LoadController()
     plant.set("init.load.x[3]", 4.5)
     plant.initialize(0.0), ref.initialize(0.0)
     connect(ctrl, plant, ref)
-    ctrl.set("kernel", kernel)
     ctrl.initialize(0.0)
     s = plant.coords()
     out = LAW(LoadState(s.x_L, s.v_L, s.R_L, s.Omega_L, s.q, s.omega), reference_series(PAPER.evaluate(0.0)))
     u = np.array([[ctrl.get(f"ctrl.u[{j},{i}]") for i in (1, 2, 3)] for j in range(1, 5)])
-    tol = 0.0 if kernel == "numpy" else 1e-12 * np.max(np.abs(out["u"]))
-    assert np.max(np.abs(u - out["u"])) <= tol
+    assert np.max(np.abs(u - out["u"])) == 0.0
     state = ctrl.get_state()
     names = [v.name for v in ctrl.interface.of("output")]
     ctrl.step(0.0, 1e-3)

@@ -1,13 +1,11 @@
-"""The native AttitudeController FMU (components/native/models/attitude_controller.c around attitude.c)
-against the Python block, the oracle: outputs, every parameter message, the non-finite input and the
-not-yet-valid attitude, the differentiator's memory through FMU states.
+"""The native AttitudeController FMU (components/native/models/attitude_controller.c around
+attitude_law.c) against the Python block, the oracle: outputs, every parameter message, the non-finite
+input and the not-yet-valid attitude, the differentiator's memory through FMU states.
 
-Against kernel = "native" the outputs are the same bits: both run attitude.c on the same buffers, and
-the C model builds them with the operations numpy does (b1 / |b1| with |b1| summed as numpy's norm
-sums it, 0.5 (J + J^T)); the rotation decision inside the kernel's flagging margin (ROTATION_FLAG_TOL
-to MANIFOLD_TOL), which the block leaves to numpy's manifold_problem, is made in C. Against
-kernel = "numpy": tests/test_control_attitude_native.py's bound, TOL units of rounding on each
-output's scale (its module docstring says why).
+Outputs: tests/test_control_attitude_native.py's bound, TOL units of rounding on each output's scale
+(its module docstring says why), the scales from the block's memory. The rotation decision inside
+the kernel's flagging margin (ROTATION_FLAG_TOL to MANIFOLD_TOL), which the block leaves to numpy's
+manifold_problem, is made in C.
 """
 from __future__ import annotations
 
@@ -15,13 +13,12 @@ import numpy as np
 import pytest
 
 from components.control.attitude import AttitudeController
-from components.control.attitude_native import ROTATION_FLAG_TOL
 from components.errors import NumericalError
 from components.interface import mat, vec
 from components.manifold import MANIFOLD_TOL, expm_so3
 from native_oracle import assert_numpy_refused, assert_refused_alike, assert_state_reruns, fmu_error, native_fixtures, oracle
-from test_control_attitude_native import COND_MAX, HOVER, OFF, OUTPUTS, TOL, conditioning, deviations, heading, \
-    scaled, sequence
+from test_control_attitude_native import COND_MAX, HOVER, OFF, OUTPUTS, ROTATION_FLAG_TOL, TOL, conditioning, \
+    deviations, heading, memories, scaled, sequence
 from test_control_attitude_native import run as run_numpy
 
 NAME = "AttitudeController"
@@ -75,14 +72,24 @@ def target_step(target, t, h) -> None:
 
 
 def pair(native, **params):
-    """An FMU instance and the kernel = "native" block, both at hover and initialised at t = 0."""
+    """An FMU instance and the block, both at hover and initialised at t = 0."""
     inst = native(0.0, **params)
     feed(inst, HOVER, np.eye(3), np.zeros(3))
     inst.fmu.exitInitializationMode()
-    b = oracle(NAME, "native", **params)
+    b = oracle(NAME, "numpy", **params)
     feed(b, HOVER, np.eye(3), np.zeros(3))
     b.initialize(0.0)
     return inst, b
+
+
+def assert_near_block(got: dict, b, dt: float = np.inf, **params) -> None:
+    """The FMU's outputs `got` within TOL of the block's now, on the scales of its memory and inputs
+    (test_control_attitude_native.deviations; dt: the smallest step so far)."""
+    names = ("k_R", "k_Omega", "eps", "tau_d", "u_min")
+    full = {**{k: AttitudeController.interface[k].start for k in names}, **params}
+    u, Om = (np.array([b.get(k) for k in vec(x)]) for x in ("u", "quad.Omega"))
+    want = (outputs(b), memories(b), dt, u, Om)
+    assert max(deviations(full, [(got, *want[1:])], [want]).values()) <= TOL
 
 
 # -- outputs ---------------------------------------------------------------------------------------------
@@ -105,18 +112,16 @@ def run(target, events, t0=0.0):
     return seen
 
 
-@pytest.mark.parametrize("first", range(0, 40, 10))
+@pytest.mark.parametrize("first", range(0, 120, 10))
 def test_random_sequences_equal_the_blocks(native, first):
     """Seeds first .. first + 9 of test_control_attitude_native's random sequences (limits on or off, the
     filter on or off, thrust demands below u_min, along the heading, jumps, inputs changed at the same
-    clock): the same bits as kernel = "native", and within TOL of kernel = "numpy" on the scales of
-    that file (the numpy run's memories give the conditioning of both)."""
+    clock; test_random_sequences_take_every_branch there): within TOL of the block on the scales of
+    that file (the block's memories give the conditioning)."""
     worst = {}
     for seed in range(first, first + 10):
         params, events = sequence(seed)
-        ref = oracle(NAME, "native", **params)
         got = run(native(0.0, **params), events)
-        assert got == run(ref, events), seed
         _, want = run_numpy("numpy", params, events)
         if max(conditioning(*m, heading(params))[1] for _, m, *_ in want) > COND_MAX:
             continue
@@ -126,16 +131,52 @@ def test_random_sequences_equal_the_blocks(native, first):
     assert max(worst.values()) <= TOL, worst
 
 
+def test_heading_fallbacks_match(native):
+    """u along the heading b1 = e1 right after hovering: the fallback heading (last R_d's x axis) is along
+    b3 too, so the coordinate axis least aligned with b3 is used (R_d turns by 120 deg); then u along
+    -b1 (the fallback heading), zero (the last direction kept), and back to hover."""
+    us = [HOVER, HOVER, 4.0 * np.eye(3)[0], 4.0 * np.eye(3)[0], -4.0 * np.eye(3)[0], np.zeros(3), HOVER, HOVER]
+    events = [("step", 1e-3, u, np.eye(3), np.array([0.1, -0.2, 0.3])) for u in us]
+    params = dict(k_R=0.6, k_Omega=0.12, eps=0.04, tau_d=0.0, u_min=1e-3)
+    _, ref = run_numpy("numpy", params, events)
+    got = [(out, *rest) for out, (_, *rest) in zip(run(native(0.0, **params), events), ref)]
+    assert max(deviations(params, got, ref).values()) <= TOL
+    assert [conditioning(*m, heading(params))[0] for _, m, *_ in ref] == [0, 0, 2, 1, 1, 1, 0, 0]
+    assert np.allclose(ref[2][1][1]["R_d"], [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def test_instances_are_independent(native):
+    """Two instances with different gains stepped interleaved: each as when run alone."""
+    params, events = sequence(3, 30)
+    other = dict(params, k_R=2 * params["k_R"])
+    alone = [run(native(0.0, **p), events) for p in (params, other)]
+    pair_ = [native(0.0, **p) for p in (params, other)]
+    for inst in pair_:
+        feed(inst, *events[0][2:])
+        inst.fmu.exitInitializationMode()
+    t, together = 0.0, [[outputs(inst) for inst in pair_]]
+    for kind, h, u, R, Om in events[1:]:
+        for inst in pair_:
+            feed(inst, u, R, Om)
+            if kind == "step":
+                target_step(inst, t, h)
+        t += h if kind == "step" else 0.0
+        together.append([outputs(inst) for inst in pair_])
+    for j in range(2):
+        assert alone[j] == [row[j] for row in together]
+
+
 def test_outputs_in_initialization_mode_are_those_after_it(native):
     inst = native(0.5, k_R=0.8)
     feed(inst, HOVER + [1.0, 0.0, 0.0], expm_so3(np.array([0.1, 0.0, 0.0])), np.array([0.0, 0.2, 0.0]))
     early = outputs(inst)
     inst.fmu.exitInitializationMode()
     assert outputs(inst) == early
-    b = oracle(NAME, "native", k_R=0.8)
+    b = oracle(NAME, "numpy", k_R=0.8)
     feed(b, HOVER + [1.0, 0.0, 0.0], expm_so3(np.array([0.1, 0.0, 0.0])), np.array([0.0, 0.2, 0.0]))
     b.initialize(0.5)
-    assert outputs(b) == early and early["quad.M[1]"] != 0.0
+    assert_near_block(early, b, k_R=0.8)
+    assert early["quad.M[1]"] != 0.0
     assert inst.messages == []
 
 
@@ -164,7 +205,7 @@ def test_parameters_at_the_edges_are_taken_as_the_block_takes_them(native, param
     """-0.0 >= 0, f_max = 0 (no limit) below f_min, a tiny or huge heading, J_Q asymmetric within 1e-9 of its
     scale (the kernel gets 0.5 (J + J^T)): accepted, and the steps are the block's bits."""
     inst, b = pair(native, **params)
-    assert outputs(started(inst)) == outputs(started(b))
+    assert_near_block(outputs(started(inst)), started(b), 1e-3, **params)
 
 
 def test_the_numpy_kernel_is_refused_with_the_way_to_it(native):
@@ -196,12 +237,13 @@ def test_a_non_finite_input_is_the_blocks_error_and_changes_nothing(native, wher
     inst.messages.clear()
     feed(inst, HOVER, np.eye(3), np.zeros(3))
     feed(b, HOVER, np.eye(3), np.zeros(3))
-    assert outputs(inst) == outputs(b)
+    assert_near_block(outputs(inst), b, 1e-3)
     inst.fmu.setFMUstate(saved)
     feed(inst, HOVER, np.eye(3), np.zeros(3))
     inst.fmu.doStep(currentCommunicationPoint=3e-3, communicationStepSize=1e-3)
     b.step(3e-3, 1e-3)
-    assert outputs(inst) == outputs(b) and inst.messages == []
+    assert_near_block(outputs(inst), b, 1e-3)
+    assert inst.messages == []
 
 
 @pytest.mark.parametrize("name", list(OFF))
@@ -209,19 +251,16 @@ def test_an_attitude_off_so3_warns_falls_back_and_then_fails_as_the_block(native
     """quad.R not a rotation: at initialisation and in the first step the block's one warning and its
     fallback outputs (at the desired attitude, not turning), from the second step on its NumericalError."""
     R, Om = OFF[name], np.array([0.3, 0.2, 0.1])
-    inst, b = native(0.0), oracle(NAME, "native")
-    seen = []
+    inst, b = native(0.0), oracle(NAME, "numpy")
     for target in (inst, b):
         feed(target, HOVER + [1.0, 0.5, 0.0], R, Om)
-        if target is inst:
-            target.fmu.exitInitializationMode()
-        else:
-            target.initialize(0.0)
-        init = outputs(target)
+    inst.fmu.exitInitializationMode()
+    b.initialize(0.0)
+    assert_near_block(outputs(inst), b)
+    for target in (inst, b):
         feed(target, HOVER + [1.2, 0.4, 0.0], R, Om)
         target_step(target, 0.0, 1e-3)
-        seen.append((init, outputs(target)))
-    assert seen[0] == seen[1]
+    assert_near_block(outputs(inst), b, 1e-3)
     said = b.drain_warnings()
     assert warnings(inst) == said and len(said) == 1 and "quad.R is not a rotation" in said[0]
     with pytest.raises(NumericalError) as e:
@@ -248,15 +287,17 @@ def test_an_attitude_at_the_tolerance_is_decided_as_the_block_decides(native, er
         return
     inst.fmu.doStep(currentCommunicationPoint=3e-3, communicationStepSize=1e-3)
     b.step(3e-3, 1e-3)
-    assert outputs(inst) == outputs(b) and inst.messages == [] and b.drain_warnings() == []
+    assert_near_block(outputs(inst), b, 1e-3)
+    assert inst.messages == [] and b.drain_warnings() == []
     assert outputs(inst)["quad.f"] == pytest.approx(HOVER[2] * scaled(2, err)[2, 2], rel=1e-15)
 
 
 # -- state -----------------------------------------------------------------------------------------------
 def test_the_differentiator_memory_survives_a_state_round_trip(native, fmu_path, open_fmu):
     """Steps after a saved state (filter on, three samples in the memory), rerun from it in the same
-    instance and in a second one that deserialized it: the same bytes, and the block's after its own
-    get_state/set_state. The memory matters: a fresh instance started at the same inputs differs."""
+    instance and in a second one that deserialized it: the same bytes; the block's after its own
+    get_state/set_state, within TOL of them. The memory matters: a fresh instance started at the same
+    inputs differs."""
     params = dict(tau_d=5e-3, k_R=0.7)
     inst, b = pair(native, **params)
     started(inst), started(b)
@@ -271,8 +312,9 @@ def test_the_differentiator_memory_survives_a_state_round_trip(native, fmu_path,
             out.append(outputs(target))
         return out
     first = assert_state_reruns(inst, saved, fmu_path, open_fmu, drive)
-    assert drive(b) == first
+    want = drive(b)
+    assert_near_block(first[-1], b, 1e-3, **params)
     b.set_state(state)
-    assert drive(b) == first
+    assert drive(b) == want
     fresh, _ = pair(native, **params)
     assert drive(fresh) != first
