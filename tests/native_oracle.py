@@ -2,6 +2,7 @@
 oracle, an instance in Initialization Mode, and the messages a failed FMI call logged."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
@@ -96,3 +97,78 @@ def block_refusal(name: str, parameters: dict) -> str:
     with pytest.raises(ParameterError) as e:
         check_kernel(kernel)
     return str(e.value)
+
+
+# -- the native FMU in process, driven as its block is (for tests written against a block) -----------------
+
+def _raised(text: str) -> Exception:
+    """The block's exception of an FMU's failure "<Model>.<call> failed: <Kind>: <message>"."""
+    import components.errors as errors
+    kind, _, message = text.split(" failed: ", 1)[1].partition(": ")
+    cls = getattr(errors, kind)
+    e = cls.__new__(cls)
+    Exception.__init__(e, message)
+    return e
+
+
+class NativeBlock:
+    """The cached native FMU of the registered model `name` through `open_fmu`, with a block's calls: set
+    (values convert as the block converts them, when it reads them), values / get, initialize, step,
+    evaluate, drain_warnings; a refused call raises the block's exception class with its message."""
+
+    def __init__(self, open_fmu, name: str, **parameters):
+        from fmus.native_build import cached_build
+        self.name, self.inst = name, open_fmu(cached_build(name), name)
+        self.n = getattr(make_block(name), "n", None)
+        self._pending, self._warned = dict(parameters), 0
+        self.values = _Outputs(self)
+
+    def set(self, name: str, value) -> None:
+        self._pending[name] = value
+
+    def get(self, name: str):
+        return self.values[name]
+
+    def _flush(self) -> None:
+        pending, self._pending = self._pending, {}
+        kinds = {k: self.inst.vars[k].type for k in pending}
+        self.inst.set_values({k: v if kinds[k] == "String" else float(np.array(v, dtype=float))
+                              for k, v in pending.items()})
+
+    def _call(self, fn, *args, **kwargs):
+        from fmpy.fmi1 import FMICallException
+        mark = len(self.inst.messages)
+        try:
+            return fn(*args, **kwargs)
+        except FMICallException:
+            text = next(t for s, t in self.inst.messages[mark:] if s >= DISCARD)
+            raise _raised(text) from None
+
+    def initialize(self, start_time: float) -> None:
+        self.inst.fmu.setupExperiment(startTime=start_time)
+        self._flush()
+        self.inst.fmu.enterInitializationMode()
+        self._call(self.inst.fmu.exitInitializationMode)
+
+    def step(self, t: float, h: float) -> None:
+        self._flush()
+        self._call(self.inst.fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
+
+    def evaluate(self) -> None:
+        self._flush()
+        self._call(self.inst.reals, self.inst.outputs[:1])
+
+    def drain_warnings(self) -> list[str]:
+        said = [t for s, t in self.inst.messages[self._warned:] if s == 1]
+        self._warned = len(self.inst.messages)
+        return said
+
+
+class _Outputs:
+    def __init__(self, block: NativeBlock):
+        self._block = block
+
+    def __getitem__(self, name: str) -> float:
+        b = self._block
+        b._flush()
+        return b._call(b.inst.get, name)

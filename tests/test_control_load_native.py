@@ -1,4 +1,5 @@
-"""The LoadController's native kernel (components/native/load.c) against the numpy law, the reference.
+"""The LoadController's C model (load_controller.c around load_law.c, run as its native FMU in this
+process: native_oracle.NativeBlock) against the block, the numpy law, the reference.
 
 Tolerance: RTOL = 1e-12 of each output group's scale (its largest |value| under numpy; a group that
 is zero under numpy must be zero under C). Why: the two evaluate the same formulas, but numpy's
@@ -15,20 +16,18 @@ idle rule instead.
 """
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import pytest
 
 from components.control.load import MU_MIN
 from components.control.load_block import OUTPUTS, LoadController, _names
-from components.control.load_native import input_names
-from components.errors import NumericalError, ParameterError
+from components.errors import NumericalError
 from components.interface import mat, vec
 from components.manifold import E3, MANIFOLD_TOL, expm_so3, manifold_problem, normalize, orthonormality_error
+from fmus.registry import model_name
+from native_oracle import NativeBlock
 
 RTOL = 1e-12
-KERNELS = ("native", "numpy")
 SCENARIO_GAINS = dict(k_x=20.0, k_v=20.0, k_R=20.0, k_Omega=20.0, k_q=900.0, k_omega=60.0)  # paper_nominal's
 
 
@@ -57,17 +56,19 @@ def random_inputs(rng, n: int) -> dict:
     return d
 
 
-def pair(n: int = 4, **params) -> list[LoadController]:
-    """A native and a numpy controller, initialised (on the start values; their warning drained)."""
-    out = []
-    for kernel in KERNELS:
-        c = LoadController(n)
-        c.set("kernel", kernel)
+def controllers(open_fmu, n: int = 4) -> list:
+    """The C model and the block, not initialised."""
+    return [NativeBlock(open_fmu, model_name("LoadController", n)), LoadController(n)]
+
+
+def pair(open_fmu, n: int = 4, **params) -> list:
+    """The C model and the block, initialised (on the start values; their warning drained)."""
+    out = controllers(open_fmu, n)
+    for c in out:
         for k, v in params.items():
             c.set(k, v)
         c.initialize(0.0)
         c.drain_warnings()
-        out.append(c)
     return out
 
 
@@ -94,8 +95,8 @@ def assert_agree(native: LoadController, numpy: LoadController) -> None:
 @pytest.mark.parametrize("n", [3, 4, 6])
 @pytest.mark.parametrize("accel_source", ["model", "measured"])
 @pytest.mark.parametrize("gains", [{}, SCENARIO_GAINS], ids=["default-gains", "scenario-gains"])
-def test_native_equals_numpy_on_random_states(n, accel_source, gains):
-    ctrls = pair(n, accel_source=accel_source, **gains)
+def test_native_equals_numpy_on_random_states(open_fmu, n, accel_source, gains):
+    ctrls = pair(open_fmu, n, accel_source=accel_source, **gains)
     for seed in range(40):
         inputs = random_inputs(np.random.default_rng(1000 * n + seed), n)
         apply(ctrls, inputs)
@@ -104,9 +105,9 @@ def test_native_equals_numpy_on_random_states(n, accel_source, gains):
         assert group(ctrls[0], "a").tolist() == [inputs[k] for k in vec("load.a")]
 
 
-def test_cables_asked_for_no_force_keep_their_direction_in_both():
+def test_cables_asked_for_no_force_keep_their_direction_in_both(open_fmu):
     """A free-fall reference with zero errors asks every cable for mu~ = 0 (test_control_load's case)."""
-    ctrls = pair()
+    ctrls = pair(open_fmu)
     d = random_inputs(np.random.default_rng(7), 4)       # swinging cables, a measured acceleration
     d.update(zip(vec("ref.x"), [d[k] for k in vec("load.x")]))
     d.update(zip(mat("ref.R") + mat("load.R"), np.eye(3).ravel().tolist() * 2))
@@ -120,11 +121,11 @@ def test_cables_asked_for_no_force_keep_their_direction_in_both():
 
 
 @pytest.mark.parametrize("n, j", [(3, 0), (4, 2), (6, 5)])
-def test_one_idle_cable_takes_the_idle_rule_in_both(n, j):
+def test_one_idle_cable_takes_the_idle_rule_in_both(open_fmu, n, j):
     """A reference whose F~, M~ lie in the null space of cable j's rows of P_pinv: mu~_j = 0 to rounding
     (< MU_MIN), the other cables pulling. Cable j keeps its direction with zero desired rates, though
     mu~_j's derivatives are not zero: the idle rule, not the formula, gives them."""
-    ctrls = pair(n)
+    ctrls = pair(open_fmu, n)
     native, numpy = ctrls
     d = random_inputs(np.random.default_rng(50 + n), n)
     d.update({k: 0.0 for k in vec("ref.a") + vec("ref.dOmega")})
@@ -149,13 +150,11 @@ def test_one_idle_cable_takes_the_idle_rule_in_both(n, j):
 
 
 # -- the checks and their messages -----------------------------------------------------------------------
-def started(stepped: bool, seed: int = 3) -> list[LoadController]:
-    """Both kernels on the same valid inputs, initialised on them, and stepped once if `stepped` (a random
-    state is no start: the start check is off)."""
-    ctrls = []
-    for kernel in KERNELS:
-        c = LoadController()
-        c.set("kernel", kernel)
+def started(open_fmu, stepped: bool, seed: int = 3) -> list:
+    """The C model and the block on the same valid inputs, initialised on them, and stepped once if
+    `stepped` (a random state is no start: the start check is off)."""
+    ctrls = controllers(open_fmu)
+    for c in ctrls:
         c.set("start_check", "off")
         for k, v in random_inputs(np.random.default_rng(seed), 4).items():
             c.set(k, v)
@@ -163,7 +162,6 @@ def started(stepped: bool, seed: int = 3) -> list[LoadController]:
         if stepped:
             c.step(0.0, 1e-3)
         assert c.drain_warnings() == []
-        ctrls.append(c)
     return ctrls
 
 
@@ -181,8 +179,8 @@ def outcome(c: LoadController, inputs: dict, t: float):
 @pytest.mark.parametrize("stepped", [False, True])
 @pytest.mark.parametrize("name, value", [("load.v[2]", float("nan")), ("cable[3].omega[1]", float("inf")),
                                          ("ref.dddOmega[3]", -float("inf")), ("load.R[2,2]", float("nan"))])
-def test_a_nan_or_inf_input_is_named_alike(stepped, name, value):
-    results = [outcome(c, {name: value}, 1e-3 * stepped) for c in started(stepped)]
+def test_a_nan_or_inf_input_is_named_alike(open_fmu, stepped, name, value):
+    results = [outcome(c, {name: value}, 1e-3 * stepped) for c in started(open_fmu, stepped)]
     assert results[0] == results[1]
     assert results[0][0] == (NumericalError, f"LoadController: input {name} is {value}")
 
@@ -195,12 +193,12 @@ def test_a_nan_or_inf_input_is_named_alike(stepped, name, value):
      "load.R is not a rotation (max |R^T R - I| = 0, det = -1)"),
     ({"cable[4].q[1]": 0.0, "cable[4].q[2]": 0.0, "cable[4].q[3]": 0.0}, "cable[4].q is not a unit vector (norm 0)"),
 ])
-def test_an_input_off_its_manifold_is_the_rest_command_then_an_error_alike(inputs, message):
-    first = [outcome(c, inputs, 0.0) for c in started(stepped=False)]     # the first step: the rest command
+def test_an_input_off_its_manifold_is_the_rest_command_then_an_error_alike(open_fmu, inputs, message):
+    first = [outcome(c, inputs, 0.0) for c in started(open_fmu, stepped=False)]     # the first step: the rest command
     assert first[0][0].keys() == first[1][0].keys()
     assert all(np.array_equal(first[0][0][k], first[1][0][k]) for k in first[0][0])   # both numpy's rest command
     assert first[0][1] == first[1][1] and len(first[0][1]) == 1 and message in first[0][1][0]
-    later = [outcome(c, inputs, 1e-3) for c in started(stepped=True)]
+    later = [outcome(c, inputs, 1e-3) for c in started(open_fmu, stepped=True)]
     assert later[0] == later[1]
     assert later[0][0][0] is NumericalError and later[0][0][1].startswith(f"LoadController: {message}")
 
@@ -221,20 +219,16 @@ def near_limit_rotation(side: float) -> list[float]:
 
 @pytest.mark.parametrize("side", [-5e-13, 5e-13])
 @pytest.mark.parametrize("which", ["cable", "rotation"])
-def test_inputs_at_the_manifold_tolerance_are_judged_alike(side, which):
-    """Within load.c's margin of MANIFOLD_TOL, manifold.py decides for the native kernel too: both accept
-    (and agree to RTOL) or both refuse, with numpy's message."""
+def test_inputs_at_the_manifold_tolerance_are_judged_alike(open_fmu, side, which):
+    """Within load_law.c's margin of MANIFOLD_TOL, manifold.py's rule decides for the C model too: both
+    accept (and agree to RTOL) or both refuse, with numpy's message."""
     if which == "cable":
         inputs, name, kind = dict(zip(vec("cable[1].q"), near_limit_cable(side))), "cable[1].q", "S2"
     else:
         inputs, name, kind = dict(zip(mat("load.R"), near_limit_rotation(side))), "load.R", "R"
     value = np.array(list(inputs.values()))
     expected = manifold_problem(name, value, kind)
-    ctrls = started(stepped=True)
-    kernel, judged = ctrls[0]._kernel, []
-    kernel.law = lambda: judged.append(True) or type(kernel).law(kernel)   # load.c's law after numpy's verdict
-    results = [outcome(c, inputs, 1e-3) for c in ctrls]
-    assert judged == ([True] if expected is None else [])
+    results = [outcome(c, inputs, 1e-3) for c in started(open_fmu, stepped=True)]
     if expected is None:
         for name_, _, _, _ in OUTPUTS:
             scale = np.max(np.abs(results[1][0][name_]))
@@ -244,54 +238,42 @@ def test_inputs_at_the_manifold_tolerance_are_judged_alike(side, which):
     assert (expected is None) == (side < 0)
 
 
-@pytest.mark.parametrize("value", [3, np.float32(0.25), "0.5", "abc", None])
-def test_inputs_that_are_not_floats_are_read_alike(value):
-    """An int, a numpy scalar, a numeric string (numpy converts it), a string that is none, None (NaN)."""
-    results = [outcome(c, {"load.v[1]": value}, 1e-3) for c in started(stepped=True)]
+@pytest.mark.parametrize("value", [3, np.float32(0.25), "0.5", "abc"])
+def test_inputs_that_are_not_floats_are_read_alike(open_fmu, value):
+    """An int, a numpy scalar, a numeric string (numpy converts it), a string that is none."""
+    results = [outcome(c, {"load.v[1]": value}, 1e-3) for c in started(open_fmu, stepped=True)]
     if isinstance(results[1][0], dict):
         for name, _, _, _ in OUTPUTS:
             scale = np.max(np.abs(results[1][0][name]))
             assert np.max(np.abs(results[0][0][name] - results[1][0][name])) <= RTOL * scale
     else:
         assert results[0] == results[1]
-    if value in ("abc", None):
-        assert results[0][0][0] is (ValueError if value else NumericalError)
+    if value == "abc":
+        assert results[0][0][0] is ValueError
+
+
+def test_an_input_of_none_is_named_as_it_was_set():
+    """None (NaN to numpy; no FMU takes it): the block's NumericalError names the value as set."""
+    c = LoadController()
+    c.set("start_check", "off")
+    c.initialize(0.0)
+    assert outcome(c, {"load.v[1]": None}, 0.0)[0] == (NumericalError, "LoadController: input load.v[1] is None")
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
-def test_outputs_that_overflow_are_named_alike():
-    results = [outcome(c, {"load.x[1]": 1e150}, 1e-3) for c in started(stepped=True)]
+def test_outputs_that_overflow_are_named_alike(open_fmu):
+    results = [outcome(c, {"load.x[1]": 1e150}, 1e-3) for c in started(open_fmu, stepped=True)]
     assert results[0] == results[1] == ((NumericalError, "LoadController: ctrl.u is not finite"), [])
 
 
-def test_the_kernel_parameter_is_checked():
+def test_kernel_parameter_is_the_backends_choice():
+    """The block is the numpy implementation whatever `kernel` says (the C model refuses a bad one:
+    tests/test_native_load_controller.py)."""
+    assert LoadController().interface["kernel"].start == "native"
     c = LoadController()
     c.set("kernel", "fortran")
-    with pytest.raises(ParameterError) as e:
-        c.initialize(0.0)
-    assert e.value.name == "kernel"
-    assert LoadController().interface["kernel"].start == "native"
-
-
-# -- state -----------------------------------------------------------------------------------------------
-def test_copies_of_a_native_block_own_their_buffers():
-    """copy.deepcopy (the FMU adapter copies blocks in Initialization Mode) gives a block with its own
-    C buffers: stepping the copy on other inputs leaves the original's outputs alone."""
-    native, _ = started(stepped=True)
-    before = {name: group(native, name) for name, _, _, _ in OUTPUTS}
-    twin = copy.deepcopy(native)
-    assert twin._kernel._args[1] != native._kernel._args[1] and twin._kernel.par is not native._kernel.par
-    for k, v in random_inputs(np.random.default_rng(99), 4).items():
-        twin.set(k, v)
-    twin.step(1e-3, 1e-3)
-    assert any(not np.array_equal(group(twin, name), before[name]) for name in before)
-    native.step(1e-3, 1e-3)          # the same inputs as before: the same outputs
-    assert all(np.array_equal(group(native, name), before[name]) for name in before)
-
-
-def test_native_input_order_is_the_interface_order():
-    for n in (3, 4, 6):
-        assert [v.name for v in LoadController(n).interface.of("input")] == input_names(n)
+    c.initialize(0.0)
+    assert c.get("ctrl.u[1,3]") > 0
 
 
 # -- closed loop -----------------------------------------------------------------------------------------
@@ -309,7 +291,7 @@ def test_paper_nominal_closed_loop_is_the_same_with_either_kernel(tmp_path):
     from orchestrator_fixtures import SCENARIOS
 
     runs = {}
-    for kernel in KERNELS:
+    for kernel in ("native", "numpy"):
         r = run_scenario(SCENARIOS / "paper_nominal.toml", tmp_path / kernel,
                          ["stop_time=2", "record.interval=0.002", f"ctrl.kernel={kernel}"], "direct")
         assert r.status == "ok", r.error
@@ -333,10 +315,8 @@ os._exit(0)   # no interpreter teardown: pythonfmu's rare abort there (test_fmu_
 
 
 def test_the_load_controller_fmu_runs_after_another_fmu_of_its_bundle(controller_fmus):
-    """fmpy deletes an FMU's extraction folder after its run; the next FMU built from the same source
-    reuses the imported bundle (fmus/build.py). The LoadController then finds its prebuilt library
-    already loaded: it was loaded at import, while the folder existed. A fresh process, so that no
-    earlier test has imported the bundle from a folder that still exists."""
+    """fmpy deletes an FMU's extraction folder after its run: the next FMU of the same build still runs,
+    needing no file of the first. A fresh process, so that no earlier test has loaded either."""
     import subprocess
     import sys
     r = subprocess.run([sys.executable, "-c", SECOND_FMU_OF_A_BUNDLE, str(controller_fmus["AttitudeController"]),

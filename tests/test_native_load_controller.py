@@ -1,20 +1,14 @@
-"""The native LoadController FMU (components/native/models/load_controller.c around load.c) against the
-Python block, the oracle: outputs, the rest command, every message, the FMU state.
+"""The native LoadController FMU (components/native/models/load_controller.c around load_law.c) against
+the Python block, the oracle: outputs, the rest command, every message, the FMU state.
 
-Tolerances, per output group, relative to its scale (its largest |value| in the oracle; a group that
-is zero there must be zero here):
-- against kernel = "numpy": RTOL = 1e-12, tests/test_control_load_native.py's bound for load.c
-  against the numpy law (measured there: 2.2e-14), since the C model runs load.c;
-- against kernel = "native" (the block on the same load.c): NATIVE_RTOL = 1e-13. The two feed
-  load.c the same parameter vector except J_inv and P_pinv = P^T (P P^T)^-1, which the C model
-  computes by its own elimination (linalg.c) and the block by LAPACK: with cond(P P^T) = 5.1 and
-  cond(J_L) = 4.8 for the paper's values, each inverse is within ~cond * 6 roundings, below 1e-14
-  relative, and the law passes that relative difference on to its outputs, amplified at most by
-  q_d's derivatives (the factor RTOL's reasoning allows). Measured over 200 random states of each
-  case below: 8.8e-16 with the paper's J_L, 4.3e-15 with the tilted one (against numpy: 1.0e-14).
-  A parameter vector built wrong is far off: J_L's upper entry taken for both (not symmetrized as
-  PlantParams keeps it) by 2e-11 to 3.5e-10, a wrong P_pinv layout by O(1).
-The rest command is the numpy law's in the block for both kernels, so it is held to RTOL.
+Tolerance, per output group, relative to its scale (its largest |value| in the oracle; a group that
+is zero there must be zero here): RTOL = 1e-12, tests/test_control_load_native.py's bound for
+load_law.c against the numpy law (measured there: 2.2e-14). The C model computes J_inv and
+P_pinv = P^T (P P^T)^-1 by its own elimination (linalg.c), the block by LAPACK: with
+cond(P P^T) = 5.1 and cond(J_L) = 4.8 for the paper's values, each inverse is within ~cond * 6
+roundings, below 1e-14 relative, which the law passes on to its outputs amplified at most by q_d's
+derivatives (the factor RTOL's reasoning allows). A parameter set built wrong is far off: J_L's upper
+entry taken for both (not symmetrized as PlantParams keeps it) by 2e-11 to 3.5e-10, a wrong P_pinv by O(1).
 """
 from __future__ import annotations
 
@@ -29,7 +23,6 @@ from native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error,
 from test_control_load_native import RTOL, SCENARIO_GAINS, random_inputs
 
 NAME = "LoadController"
-NATIVE_RTOL = 1e-13
 N = 4
 OUT_NAMES = [v.name for v in LoadController(N).interface.of("output")]
 STEP = 1e-3
@@ -76,10 +69,10 @@ def test_outputs_equal_the_blocks_on_random_inputs(native, case):
     params = CASES[case]
     inst = native(**params)
     inst.fmu.exitInitializationMode()
-    oracles = {kernel: block(kernel, **params) for kernel in ("native", "numpy")}
+    oracles = {"numpy": block("numpy", **params)}
     for b in oracles.values():
         b.initialize(0.0)
-    results = {"native": [], "numpy": []}
+    results = {"numpy": []}
 
     def compare():
         got = outputs(inst)
@@ -96,7 +89,6 @@ def test_outputs_equal_the_blocks_on_random_inputs(native, case):
             for b in oracles.values():
                 b.step(k * STEP, STEP)
         compare()
-    assert max(results["native"]) <= NATIVE_RTOL, results["native"]
     assert max(results["numpy"]) <= RTOL, results["numpy"]
     assert inst.messages == []
 
@@ -110,9 +102,9 @@ def test_outputs_in_initialization_mode_are_the_initial_ones(native):
     early = outputs(inst)
     inst.fmu.exitInitializationMode()
     assert outputs(inst) == early
-    b = block("native", **inputs)
+    b = block("numpy", **inputs)
     b.initialize(0.0)
-    assert worst(early, oracle_outputs(b)) <= NATIVE_RTOL
+    assert worst(early, oracle_outputs(b)) <= RTOL
 
 
 # -- the inputs' checks ------------------------------------------------------------------------------------
@@ -123,7 +115,7 @@ def started(native, stepped: bool, seed: int = 3):
     inst = native(start_check="off")
     inst.set_values(inputs)
     inst.fmu.exitInitializationMode()
-    b = block("native", start_check="off", **inputs)
+    b = block("numpy", start_check="off", **inputs)
     b.initialize(0.0)
     if stepped:
         inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
@@ -156,7 +148,7 @@ def test_a_nan_or_inf_input_is_named_as_the_block_names_it(native, stepped, name
 def test_a_nan_input_at_initialisation_fails_it(native):
     inst = native()
     inst.set_values({"load.x[2]": float("nan")})
-    b = block("native", **{"load.x[2]": float("nan")})
+    b = block("numpy", **{"load.x[2]": float("nan")})
     with pytest.raises(NumericalError) as e:
         b.initialize(0.0)
     got = fmu_error(inst, inst.fmu.exitInitializationMode)
@@ -200,7 +192,7 @@ def test_connectors_at_zero_give_the_rest_command_and_the_warning_at_initialisat
     inst = native()
     inst.set_values(zeros)
     inst.fmu.exitInitializationMode()
-    b = block("native", **zeros)
+    b = block("numpy", **zeros)
     b.initialize(0.0)
     warnings = b.drain_warnings()
     assert len(warnings) == 1 and inst.messages == [(1, warnings[0])]
@@ -238,7 +230,7 @@ def judged_alike(native, inputs: dict, **parameters) -> list[str]:
     """Initialise the FMU and the block on the same start: the same warnings (returned), or the same error."""
     inst = native(**parameters)
     inst.set_values(inputs)
-    b = block("native", **parameters, **inputs)
+    b = block("numpy", **parameters, **inputs)
     try:
         b.initialize(0.0)
     except ParameterError as e:
@@ -332,7 +324,7 @@ def test_a_failed_initialisation_logs_every_parameter_problem_after_the_first(na
     inst.messages.clear()
     with pytest.raises(Exception):
         inst.fmu.exitInitializationMode()
-    b = block("native", **params)
+    b = block("numpy", **params)
     with pytest.raises(ParameterError) as first:
         b.initialize(0.0)
     failed = f"{NAME}.exit_initialization_mode failed: ParameterError: "
