@@ -4,8 +4,9 @@ An entry names the component's block class ("module:Class", inside `components`,
 flavour bundles under a private name, so written relative to that package's root), the keyword
 arguments the FMU builds it with, and for the native flavour its C model: the file
 components/native/models/<model>.c with its header, the macros that select it within that file,
-and the kernels (components/native/*.c) and shared C files it links besides those every model
-links (fmus/native_build.py COMMON). Adding an FMU is one `register` call.
+and the kernels (components/native/*.c, components/native/models/*_law.c, trajectory.c) and
+shared C files it links besides those every model links (fmus/native_build.py COMMON). Adding an
+FMU is one `register` call.
 
 Models whose interface depends on the number of quadrotors (QUADROTOR_MODELS) exist per number:
 `model_name("Plant", 6)` is "Plant_n6", registered on first use with n = 6 (a structural choice

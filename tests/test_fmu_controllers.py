@@ -85,14 +85,18 @@ def test_fmu_alone_in_fmpy_reproduces_the_block(controller_fmus, open_fmu, name)
         inst.fmu.doStep(k * H, H)
     ref, got = np.array(ref), np.array(got)
     assert np.all(np.isfinite(ref)) and np.max(np.ptp(ref, axis=0)) > 0      # it did something
-    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+    if name == "LoadController":     # the block is the numpy law: test_native_load_controller's bound on group scales
+        from test_control_load_native import RTOL
+        from test_native_load_controller import worst
+        assert max(worst(dict(zip(outs, g)), dict(zip(outs, r))) for g, r in zip(got, ref)) <= RTOL
+    else:
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
 
 
-def test_native_kernels_need_no_file_after_loading(tmp_path):
+def test_python_flavour_needs_no_file_after_loading(tmp_path):
     """The python flavour: FMPy's simulate_fmu deletes its extraction folder after each run while
-    Python keeps the FMU's modules: a second run on the native kernel, after one on the numpy kernel
-    (which needed no library), must not look for the deleted files (components/control/kernels.py
-    loads the libraries at import). In a fresh process, so that no earlier test has loaded them."""
+    Python keeps the FMU's modules: a second run (whatever `kernel` says: the blocks are numpy) must not
+    look for the deleted files. In a fresh process, so that no earlier test has loaded them."""
     import os
     import subprocess
     import sys

@@ -1,7 +1,9 @@
 """The python flavour (``python -m fmus.build --flavour python``: pythonfmu around the Python blocks),
 kept as the way to change the physics in Python and still export it: every registered FMU builds,
-FMPy's validation finds nothing, and a short paper run through these FMUs is the native FMUs' run
-(to rounding: the blocks' default kernel is "native", the same C kernels through ctypes).
+FMPy's validation finds nothing, and a short paper run through these FMUs is the run of the same
+Python controllers in our master (the controllers with kernel = "numpy", beside the native plant:
+to rounding, the plant block computing with its ctypes kernel of the same C), with the native FMUs'
+warnings.
 
 The rest of the suite runs native FMUs; these few tests are the python flavour's own.
 """
@@ -25,7 +27,8 @@ from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401  (fix
 # a short paper run: 250 steps of 2 ms, every step recorded
 PAPER = ("paper_nominal", ["stop_time=0.5", "record.interval=0.002"])
 PAPER_MODELS = ("Reference", "Plant", "LoadController", "AttitudeController")
-TOLERANCE = 1e-12  # of each column's scale, max(1, max |native|)
+TOLERANCE = 1e-12  # of each column's scale, max(1, max |direct|)
+CONTROLLERS_ON_NUMPY = ["ref.kernel=numpy", "ctrl.kernel=numpy", "att*.kernel=numpy"]
 
 # one worker builds its share of the FMUs with fmus.build.build_one; a failure is reported by name
 _WORKER = """
@@ -71,21 +74,23 @@ def test_every_registered_fmu_builds_and_validates(python_fmus, name):
     assert md.coSimulation.modelIdentifier == name and md.coSimulation.needsExecutionTool is True
 
 
-def test_short_paper_run_equals_the_native_run(python_fmus, registered_fmus, tmp_path):
+def test_short_paper_run_equals_the_blocks_run(python_fmus, registered_fmus, tmp_path):
     """registered_fmus: the session's native FMUs."""
     folders = {"python": [built(python_fmus, n) for n in PAPER_MODELS][0].parent,
                "native": registered_fmus}
     runs = {flavour: run_scenario(SCENARIOS / f"{PAPER[0]}.toml", tmp_path / flavour, PAPER[1], "fmu", folder)
             for flavour, folder in folders.items()}
+    runs["blocks"] = run_scenario(SCENARIOS / f"{PAPER[0]}.toml", tmp_path / "blocks", PAPER[1] + CONTROLLERS_ON_NUMPY,
+                                  "direct")
     for flavour, r in runs.items():
         assert r.status == "ok", f"{flavour}: {r.error}"
-    a, b = (read_csv(runs[f].csv) for f in ("python", "native"))
+    a, b = (read_csv(runs[f].csv) for f in ("python", "blocks"))
     assert a.dtype.names == b.dtype.names and len(b) == 251
     np.testing.assert_array_equal(a["time"], b["time"])
     off = {n: float(np.abs(a[n] - b[n]).max() / max(1.0, np.abs(b[n]).max())) for n in b.dtype.names}
     assert all(np.isfinite(a[n]).all() for n in a.dtype.names)
     worst = max(off, key=off.get)
-    assert off[worst] <= TOLERANCE, f"{worst}: python flavour off the native run by {off[worst]:.3g} of its scale"
+    assert off[worst] <= TOLERANCE, f"{worst}: python flavour off the blocks' run by {off[worst]:.3g} of its scale"
     # the same warnings (cables in compression), worded the same by the Python blocks and the C models
     assert runs["python"].summary["warnings"] == runs["native"].summary["warnings"]
 

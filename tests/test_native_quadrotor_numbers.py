@@ -17,7 +17,7 @@ from fmus.registry import model_name
 from native_oracle import assert_refused_alike, fmu_error, initializing, oracle
 from plant_cases import excited_state
 from test_control_load_native import RTOL, random_inputs
-from test_native_load_controller import NATIVE_RTOL, STEP, worst
+from test_native_load_controller import STEP, worst
 from test_native_plant import STEPS, Fmu, run
 from test_native_plant_reduced import (EPS, MOVING, POLAR, deviation, kappa, run_block, run_fmu, start_fmu,
                                        swaying)
@@ -77,11 +77,11 @@ def test_load_controller_outputs_equal_the_blocks_on_random_inputs(fmu_of, open_
     name = model_name("LoadController", n)
     inst = initializing(open_fmu, fmu_of(name))
     inst.fmu.exitInitializationMode()
-    blocks = {kernel: oracle(name, kernel) for kernel in ("native", "numpy")}
+    blocks = {"numpy": oracle(name, "numpy")}
     for b in blocks.values():
         b.initialize(0.0)
-    names = [v.name for v in blocks["native"].interface.of("output")]
-    found = {"native": [], "numpy": []}
+    names = [v.name for v in blocks["numpy"].interface.of("output")]
+    found = {"numpy": []}
     for k in range(8):
         inputs = random_inputs(np.random.default_rng(200 + k), n)
         inst.set_values(inputs)
@@ -91,7 +91,7 @@ def test_load_controller_outputs_equal_the_blocks_on_random_inputs(fmu_of, open_
             b.writer(list(inputs))(list(inputs.values()))
             b.step(k * STEP, STEP)
             found[kernel].append(worst(got, {k: b.get(k) for k in names}, n))
-    assert max(found["native"]) <= NATIVE_RTOL and max(found["numpy"]) <= RTOL, found
+    assert max(found["numpy"]) <= RTOL, found
     assert inst.messages == []
 
 
@@ -115,7 +115,7 @@ def test_a_non_finite_input_is_named_with_the_model_as_the_block_names_it(fmu_of
     inst.set_values(inputs)
     inst.fmu.exitInitializationMode()
     bad = {f"cable[{n}].omega[2]": float("inf")}
-    b = oracle(name, "native", **inputs)
+    b = oracle(name, "numpy", **inputs)
     b.initialize(0.0)
     b.set(*next(iter(bad.items())))
     with pytest.raises(Exception) as e:
