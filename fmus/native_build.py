@@ -24,13 +24,12 @@ import uuid
 from pathlib import Path
 from xml.etree import ElementTree
 
-from components.native import NativeUnavailable, cache_dir, compiler
-
 from .archive import write_zip
 from .build_cache import cached
 from .description import model_description
 from .layout import header, layout
 from .registry import entry, make_block
+from .toolchain import NativeUnavailable, cache_dir, compiler
 
 ROOT = Path(__file__).resolve().parents[1]
 CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-fast-math", "-ffp-contract=off",

@@ -4,8 +4,9 @@ An entry names the component's block class ("module:Class", inside `components`,
 flavour bundles under a private name, so written relative to that package's root), the keyword
 arguments the FMU builds it with, and for the native flavour its C model: the file
 components/native/models/<model>.c with its header, the macros that select it within that file,
-and the kernels (components/native/*.c) and shared C files it links besides those every model
-links (fmus/native_build.py COMMON). Adding an FMU is one `register` call.
+and the kernels (components/native/*.c, components/native/models/*_law.c, trajectory.c) and
+shared C files it links besides those every model links (fmus/native_build.py COMMON). Adding an
+FMU is one `register` call.
 
 Models whose interface depends on the number of quadrotors (QUADROTOR_MODELS) exist per number:
 `model_name("Plant", 6)` is "Plant_n6", registered on first use with n = 6 (a structural choice
@@ -62,11 +63,12 @@ register("ToyGain", "components.toys:Gain", native=NativeModel("toys", ("TOY_GAI
 register("ToyFaulty", "components.toys:Faulty", native=NativeModel("toys", ("TOY_FAULTY",)))
 register("Plant", "components.plant.block:ElasticPlant", {"n": 4}, NativeModel("plant", (), ("plant.c", *SHARED)))
 register("PlantReduced", "components.plant.block:ReducedPlant", {"n": 4}, NativeModel("plant_reduced", (), SHARED))
-register("Reference", "components.control.reference:Reference", native=NativeModel("reference", (), ("reference.c", *SHARED)))
+register("Reference", "components.control.reference:Reference",
+         native=NativeModel("reference", (), ("models/trajectory.c", *SHARED)))
 register("LoadController", "components.control.load_block:LoadController", {"n": 4},
-         NativeModel("load_controller", (), ("load.c", *SHARED)))
+         NativeModel("load_controller", (), ("models/load_law.c", *SHARED)))
 register("AttitudeController", "components.control.attitude:AttitudeController",
-         native=NativeModel("attitude_controller", (), ("attitude.c", *SHARED)))
+         native=NativeModel("attitude_controller", (), ("models/attitude_law.c", *SHARED)))
 register("Disturbance", "components.control.disturbance:Disturbance", native=NativeModel("disturbance"))
 
 QUADROTOR_MODELS = ("Plant", "PlantReduced", "LoadController")

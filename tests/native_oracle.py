@@ -7,6 +7,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from components.errors import ParameterError
+from components.kernel import check_kernel
 from fmus.registry import make_block
 
 DISCARD = 2                 # fmi2Discard
@@ -59,11 +60,8 @@ def fmu_error(inst, call) -> str:
 def assert_refused_alike(name: str, inst, parameters: dict) -> None:
     """The block refuses `parameters` at initialisation, and exitInitializationMode of `inst` (set up
     with them) fails with the same message, worded as the Python adapter logged it."""
-    b = oracle(name, parameters.get("kernel", "native"), **{k: v for k, v in parameters.items() if k != "kernel"})
-    with pytest.raises(ParameterError) as e:
-        b.initialize(0.0)
     assert fmu_error(inst, inst.fmu.exitInitializationMode) == \
-        f"{name}.exit_initialization_mode failed: ParameterError: {e.value}"
+        f"{name}.exit_initialization_mode failed: ParameterError: {block_refusal(name, parameters)}"
 
 
 def assert_numpy_refused(name: str, inst) -> None:
@@ -205,3 +203,93 @@ class NativePlant:
 
     def bodies(self):
         return published_bodies(self.fmu.inst.reals, self.p.n)
+
+# -- the oracle's word on parameters that include `kernel` (the C models' selector, which the blocks ignore)
+
+def block_refusal(name: str, parameters: dict) -> str:
+    """The ParameterError message a C model gives for `parameters`: the block's, or, if the block takes
+    them, the check of `kernel` (which every C model checks after the block's own parameters)."""
+    kernel = parameters.get("kernel", "native")
+    b = oracle(name, kernel, **{k: v for k, v in parameters.items() if k != "kernel"})
+    try:
+        b.initialize(0.0)
+    except ParameterError as e:
+        return str(e)
+    with pytest.raises(ParameterError) as e:
+        check_kernel(kernel)
+    return str(e.value)
+
+
+# -- the native FMU in process, driven as its block is (for tests written against a block) -----------------
+
+def _raised(text: str) -> Exception:
+    """The block's exception of an FMU's failure "<Model>.<call> failed: <Kind>: <message>"."""
+    import components.errors as errors
+    kind, _, message = text.split(" failed: ", 1)[1].partition(": ")
+    cls = getattr(errors, kind)
+    e = cls.__new__(cls)
+    Exception.__init__(e, message)
+    return e
+
+
+class NativeBlock:
+    """The cached native FMU of the registered model `name` through `open_fmu`, with a block's calls: set
+    (values convert as the block converts them, when it reads them), values / get, initialize, step,
+    evaluate, drain_warnings; a refused call raises the block's exception class with its message."""
+
+    def __init__(self, open_fmu, name: str, **parameters):
+        from fmus.native_build import cached_build
+        self.name, self.inst = name, open_fmu(cached_build(name), name)
+        self.n = getattr(make_block(name), "n", None)
+        self._pending, self._warned = dict(parameters), 0
+        self.values = _Outputs(self)
+
+    def set(self, name: str, value) -> None:
+        self._pending[name] = value
+
+    def get(self, name: str):
+        return self.values[name]
+
+    def _flush(self) -> None:
+        pending, self._pending = self._pending, {}
+        kinds = {k: self.inst.vars[k].type for k in pending}
+        self.inst.set_values({k: v if kinds[k] == "String" else float(np.array(v, dtype=float))
+                              for k, v in pending.items()})
+
+    def _call(self, fn, *args, **kwargs):
+        from fmpy.fmi1 import FMICallException
+        mark = len(self.inst.messages)
+        try:
+            return fn(*args, **kwargs)
+        except FMICallException:
+            text = next(t for s, t in self.inst.messages[mark:] if s >= DISCARD)
+            raise _raised(text) from None
+
+    def initialize(self, start_time: float) -> None:
+        self.inst.fmu.setupExperiment(startTime=start_time)
+        self._flush()
+        self.inst.fmu.enterInitializationMode()
+        self._call(self.inst.fmu.exitInitializationMode)
+
+    def step(self, t: float, h: float) -> None:
+        self._flush()
+        self._call(self.inst.fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
+
+    def evaluate(self) -> None:
+        self._flush()
+        self._call(self.inst.reals, self.inst.outputs[:1])
+
+    def drain_warnings(self) -> list[str]:
+        said = [t for s, t in self.inst.messages[self._warned:] if s == 1]
+        self._warned = len(self.inst.messages)
+        return said
+
+
+class _Outputs:
+    def __init__(self, block: NativeBlock):
+        self._block = block
+
+    def __getitem__(self, name: str) -> float:
+        b = self._block
+        b._flush()
+        return b._call(b.inst.get, name)

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 from components.errors import ParameterError
-from components.native import check_kernel, compiler
+from components.kernel import check_kernel
 from fmus.layout import header, layout
 from fmus.native_build import CFLAGS, ROOT
 from fmus.registry import make_block
+from fmus.toolchain import compiler
 
 MODELS = ROOT / "components" / "native" / "models"
 PROBLEM = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_char_p)
