@@ -83,9 +83,8 @@ def test_build_is_byte_reproducible(fmus, registered_fmus):
             f"{name}: the build from an empty cache differs from the session's"
 
 
-# the native FMUs whose `kernel` parameter defaults to "native"; PlantReduced's defaults to "numpy",
-# its Python block's only kernel (test_plant_reduced_accepts_its_default_kernel)
-KERNELS = ("Plant", "Reference", "LoadController", "AttitudeController")
+# the native FMUs with a `kernel` parameter: it defaults to "native", and "numpy" is refused
+KERNELS = ("Plant", "PlantReduced", "Reference", "LoadController", "AttitudeController")
 
 
 @pytest.mark.parametrize("name", KERNELS)
@@ -102,25 +101,19 @@ def test_kernel_numpy_is_refused_naming_the_python_flavour(fmus, open_fmu, name)
     assert errors == [f"{name}.exit_initialization_mode failed: ParameterError: parameter 'kernel': {REFUSED}"]
 
 
-def test_plant_reduced_accepts_its_default_kernel(fmus, open_fmu):
-    """PlantReduced's interface says kernel = "numpy" (its Python block has no other), and an FMU
-    takes its own start values: its C model accepts that and "native"; anything else is refused."""
+def test_every_model_with_a_kernel_refuses_another_value(fmus, open_fmu):
     with_kernel = {n for n in NAMES
                    if "kernel" in {v.name for v in read_model_description(str(fmus[n])).modelVariables}}
-    assert with_kernel == {*KERNELS, "PlantReduced"}
-    for kernel in ("numpy", "native"):
-        f = open_fmu(fmus["PlantReduced"], kernel)
-        assert f.vars["kernel"].start == "numpy"
-        f.init(kernel=kernel)
-        f.fmu.doStep(0.0, 0.001)
-        assert not [m for status, m in f.messages if status >= fmi2Error]
-    f = open_fmu(fmus["PlantReduced"], "other")
-    f.fmu.setupExperiment(startTime=0.0)
-    f.set(kernel="fortran")
-    f.fmu.enterInitializationMode()
-    with pytest.raises(FMICallException) as e:
-        f.fmu.exitInitializationMode()
-    assert e.value.status == fmi2Error and "parameter 'kernel'" in f.messages[-1][1]
+    assert with_kernel == set(KERNELS)
+    for name in KERNELS:
+        f = open_fmu(fmus[name], "other")
+        f.fmu.setupExperiment(startTime=0.0)
+        f.set(kernel="fortran")
+        f.fmu.enterInitializationMode()
+        with pytest.raises(FMICallException) as e:
+            f.fmu.exitInitializationMode()
+        assert e.value.status == fmi2Error and "parameter 'kernel': 'fortran' is not one of native, numpy" \
+            in f.messages[-1][1]
 
 
 @pytest.mark.parametrize("name", NAMES)

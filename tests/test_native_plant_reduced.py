@@ -200,17 +200,6 @@ def test_far_from_so3_the_polar_factor_is_numpys(fmu, open_fmu):
     assert np.abs(A[:, R] - B[:, R]).max() <= EPS * POLAR * kappa_x * (2 * 10 + 1)
 
 
-def test_kernel_native_is_accepted_and_computes_the_same(fmu, open_fmu):
-    """The C model computes whatever `kernel` says: "native" and the default "numpy" give the same bits."""
-    runs = []
-    for kernel in ("numpy", "native"):
-        inst = open_fmu(fmu, kernel)
-        start_fmu(inst, {**MOVING, "kernel": kernel}, swaying)
-        runs.append((run_fmu(inst, swaying, 0, 10), inst.messages))
-        assert all(status == 1 for status, _ in inst.messages)       # warnings (compression) only
-    assert runs[0] == runs[1]
-
-
 # -- messages -------------------------------------------------------------------------------------------
 
 def block_setup_error(params: dict, inputs=hover) -> str:

@@ -315,17 +315,14 @@ def test_a_copied_plant_steps_apart_from_the_original():
 
 # -- the parameter --------------------------------------------------------------------------------
 
-def test_kernel_parameter_is_checked_and_reduced_plant_is_numpy_only():
+def test_kernel_parameter_is_checked_and_the_blocks_compute_with_numpy_whatever_it_says():
     b = ElasticPlant()
     b.set("kernel", "fortran")
     with pytest.raises(ParameterError, match="kernel"):
         make(b, {})
-    r = ReducedPlant()
-    assert r.values["kernel"] == "numpy"
-    r.initialize(0.0)
-    r = ReducedPlant()
-    r.set("kernel", "native")
-    with pytest.raises(ParameterError, match="kernel.*no native kernel"):
+    for kernel in ("native", "numpy"):   # the hosts' choice: the block is numpy whatever it says
+        r = ReducedPlant()
+        r.set("kernel", kernel)
         r.initialize(0.0)
 
 

@@ -3,7 +3,6 @@
 The parameter `kernel` is the hosts' choice of implementation (components/kernel.py): with any
 value but "numpy" they run the C models (components/native/models/plant.c, plant_reduced.c)
 instead of these blocks, which check the value and compute with numpy whatever it says.
-PlantReduced's `kernel` defaults to "numpy" and the block refuses "native".
 """
 from __future__ import annotations
 
@@ -237,8 +236,7 @@ class ReducedPlant(_PlantBlock):
     reduced = True
 
     def make_integrator(self, p):
-        if check_kernel(self.values["kernel"]) == "native":
-            raise ParameterError("kernel", "PlantReduced has no native kernel yet; use \"numpy\" (its default)")
+        check_kernel(self.values["kernel"])
         return CoordinateIntegrator(p, reduced=True, max_step=self._max_step())
 
     def load_state(self, s: CoordState) -> None:

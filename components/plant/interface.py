@@ -1,11 +1,9 @@
 """Signals of the Plant and PlantReduced components (j = 1..n, i, k = 1..3).
 
-`kernel` (components/kernel.py): Plant's hosts run its C model by default; PlantReduced's kernel
-defaults to "numpy", its block, which refuses "native".
+`kernel` (components/kernel.py): the hosts run the C model by default, the numpy block for "numpy".
 """
 from __future__ import annotations
 
-from dataclasses import replace
 
 import numpy as np
 
@@ -79,8 +77,7 @@ def _parameters(n: int, reduced: bool) -> list[Variable]:
         p.append(kernel_variable())
     else:
         p.append(Variable("integrator.max_step", "parameter", 1e-3, "s", "largest internal sub-step"))
-        k = kernel_variable("numpy")
-        p.append(replace(k, description=k.description + "; PlantReduced has no native kernel yet: 'numpy' only"))
+        p.append(kernel_variable())
     r = default_attachments(n)
     for j in range(1, n + 1):
         p += variables(vec(f"attach[{j}].r"), "parameter", r[j - 1].tolist(), "m",

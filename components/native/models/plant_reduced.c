@@ -6,10 +6,8 @@
    (tests/test_native_plant_reduced.py); the formulas follow it operation by operation where that is
    cheap, so the two differ by rounding (numpy's BLAS/LAPACK order their sums their own way).
 
-   `kernel`: the Python block computes with numpy only and refuses "native". Here the C model
-   computes whatever the parameter says, and an FMU must accept its interface's default as given,
-   so "numpy" (the default) and "native" are both accepted; any other value is refused with
-   components/native check_kernel's wording (ql_check_kernel). */
+   `kernel`: "numpy" is refused, as by every native model (ql_check_kernel): it names the python
+   flavour, which holds the numpy block. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -112,7 +110,7 @@ static int physical_problems(const Reals *r, QlProblemFn problem, void *ctx) {
 
 /* make_integrator: kernel, then integrator.max_step */
 static int integrator_problems(const Model *m, QlProblemFn problem, void *ctx) {
-    int bad = strcmp(m->s.kernel, "numpy") == 0 ? 0 : ql_check_kernel(problem, ctx, m->s.kernel);
+    int bad = ql_check_kernel(problem, ctx, m->s.kernel);
     double h = m->r.integrator_max_step;
     if (!(h >= MIN_SUBSTEP && isfinite(h))) {
         char text[128], b[QL_REPR_MAX], tol[QL_REPR_MAX];
