@@ -3,8 +3,10 @@
     .venv/bin/python -m bench.plant_bench [--repeats 3] [--sim-time 2]
 
 Writes bench/results/plant.json and the "Plant alone" section of docs/benchmarks.md. The Cartesian
-formulation runs with both kernels (parameter `kernel`: the compiled one and the numpy reference).
-Every figure is a median over repeats measured in this one run, so ratios compare like with like.
+formulation runs as the Plant's C model (its native FMU from the build cache, in this process
+through FMPy, the calls a master makes) and as its numpy block, the reference; the coordinates
+formulation and the reduced plant as their numpy blocks. Every figure is a median over repeats
+measured in this one run, so ratios compare like with like.
 """
 from __future__ import annotations
 
@@ -33,6 +35,45 @@ def inputs(p: PlantParams, t: float):
     return f, M1, M2
 
 
+class NativePlant:
+    """The Plant's native FMU with a block's set/initialize/step/get, on value-reference arrays."""
+
+    def __init__(self):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        from fmus.native_build import cached_build
+        path = cached_build("Plant")
+        md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="Plant",
+                             instanceName="bench")
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.inputs, self.initialized = {}, False
+
+    def set(self, name, value):
+        if self.initialized:   # the inputs of a step go in one fmi2SetReal, as a master sets them
+            self.inputs[self.vr[name]] = float(value)
+        elif self.types[name] == "Real":
+            self.fmu.setReal([self.vr[name]], [float(value)])
+        else:
+            self.fmu.setInteger([self.vr[name]], [int(value)])
+
+    def initialize(self, t0):
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.initialized = True
+
+    def step(self, t, h):
+        self.fmu.setReal(list(self.inputs), list(self.inputs.values()))
+        self.fmu.doStep(t, h)
+
+    def get(self, name):
+        return self.fmu.getReal([self.vr[name]])[0]
+
+
 def run(block, sim_time, params):
     """Steps the block like a master would (set inputs, step, read outputs); returns (wall, X)."""
     p = PlantParams.paper()
@@ -54,13 +95,14 @@ def run(block, sim_time, params):
     return time.perf_counter() - t0, np.array(X)
 
 
-def case(label, make, params, sim_time, repeats):
+def case(label, make, params, sim_time, repeats, block=None):
+    """block: the numpy block whose integrator tells the sub-steps and order (default: make's)."""
     walls = []
     for _ in range(repeats):
         w, X = run(make(), sim_time, params)
         walls.append(w)
     _, Xf = run(make(), sim_time, {**params, "integrator.max_step": H / 16})
-    blk = make()
+    blk = (block or make)()
     for k, v in params.items():
         blk.set(k, v)
     blk.initialize(0.0)
@@ -81,9 +123,9 @@ def main(argv=None):
     for eps in (0.1, 0.01, 0.001):
         k, c = cable_from_eps(eps)
         prm = {"cable.k": k, "cable.c": c}
-        rows.append(case(f"elastic, cartesian, eps={eps}", ElasticPlant, prm, args.sim_time, args.repeats))
-        rows.append(case(f"elastic, cartesian (numpy kernel), eps={eps}", ElasticPlant, {**prm, "kernel": "numpy"},
-                         args.sim_time, args.repeats))
+        rows.append(case(f"elastic, cartesian, eps={eps}", NativePlant, prm, args.sim_time, args.repeats, ElasticPlant))
+        rows.append(case(f"elastic, cartesian (numpy kernel), eps={eps}", ElasticPlant, prm, args.sim_time,
+                         args.repeats))
         rows.append(case(f"elastic, coordinates (RK4), eps={eps}", lambda: ElasticPlant(formulation="coordinates"),
                          {**prm, "integrator.max_step": min(H, 0.25 / (c * PlantParams.paper().inverse_mass_bound()))},
                          args.sim_time, args.repeats))
@@ -111,14 +153,15 @@ def report(result: dict) -> list[str]:
              f"`python -m bench.plant_bench --repeats {result['repeats']} --sim-time {result['sim_time_s']}`: the plant "
              "block stepped at 1 ms with smooth inputs, median wall time of the repeats; the error is the largest load "
              "position difference against the same run with 16x finer internal steps. Target: at most 100 us per "
-             "1 ms, and eps = 0.001 no more than 2x the cost of eps = 0.1. 'cartesian' is the default, compiled "
-             "kernel (components/native/plant.c); '(numpy kernel)' the reference it replaces.", "",
+             "1 ms, and eps = 0.001 no more than 2x the cost of eps = 0.1. 'cartesian' is the Plant's C model "
+             "(components/native/models/plant.c, its native FMU through FMPy: the FMI calls are in the figure); "
+             "'(numpy kernel)' its numpy block, the reference.", "",
              "| case | us per 1 ms | sub-steps per 1 ms | order | error vs fine (m) |", "| --- | --- | --- | --- | --- |"]
     for r in result["rows"]:
         lines.append(f"| {r['case']} | {r['us_per_ms']:.0f} | {r['substeps_per_ms']} | {r['order']} | {r['error_vs_fine_m']:.1e} |")
     speedup = result["native_speedup_over_numpy"]
     lines += ["", f"Stiffness cost ratio (cartesian, eps = 0.001 over eps = 0.1): "
-              f"{result['stiffness_cost_ratio_eps0.001_over_eps0.1']:.2f}. Compiled kernel over numpy, per 1 ms: "
+              f"{result['stiffness_cost_ratio_eps0.001_over_eps0.1']:.2f}. C model over numpy block, per 1 ms: "
               + ", ".join(f"{x:.1f}x at eps = {e}" for e, x in speedup.items()) + ".", ""]
     return lines
 
