@@ -16,13 +16,15 @@
    the bit, and the quadrotors' attitudes are not integrated. */
 #include "plant_reduced.c"
 
+#include <stddef.h>
 #include <stdlib.h>
 
 #include "load_law.h"
 #include "trajectory.h"
 
 #define EXPORT __attribute__((visibility("default")))
-#define NL PR_R_Q                   /* the load's and the cables' coordinates: what the loop integrates */
+/* the load's and the cables' coordinates, ReducedCoords' leading part: what the loop integrates */
+enum { NL = offsetof(ReducedCoords, R_Q) / sizeof(double) };
 
 enum { LOOP_OK = 0, LOOP_BAD_PARAMETERS = 1, LOOP_LAW_FAILED = 3, LOOP_DIVERGED = 4, LOOP_OUT_OF_MEMORY = 5 };
 
@@ -30,21 +32,20 @@ typedef struct {
     Model m;                        /* the PlantReduced model, set up */
     LoadParams law;
     TrajectoryParams ref;
-    double quads[PR_NX - NL];       /* the quadrotors' coordinates, as set up: never integrated */
 } Loop;
 
 /* The load law's thrusts u for the state y at time t; y's load and cable part only */
-static int thrusts(const Loop *L, const double *y, double t, double u[QL_N][3]) {
+static int thrusts(const Loop *L, const ReducedCoords *y, double t, double u[QL_N][3]) {
     LoadMeasured s = {{0.0}};       /* a, dOmega: unread for accel_source = "model" */
     RefSignals d;
     LoadOutputs out;
-    v3_copy(y + PR_X_L, s.x);
-    v3_copy(y + PR_V_L, s.v);
-    memcpy(s.R, y + PR_R_L, sizeof s.R);
-    v3_copy(y + PR_OM_L, s.Omega);
+    v3_copy(y->x_L, s.x);
+    v3_copy(y->v_L, s.v);
+    QL_COPY(s.R, y->R_L);
+    v3_copy(y->Omega_L, s.Omega);
     for (int j = 0; j < N; j++) {
-        v3_copy(y + PR_Q + 3 * j, s.q[j]);
-        v3_copy(y + PR_W + 3 * j, s.omega[j]);
+        v3_copy(y->q[j], s.q[j]);
+        v3_copy(y->omega[j], s.omega[j]);
     }
     trajectory_evaluate(&L->ref, t, &d);
     if (load_law(&L->law, &s, &d, &out) != LOAD_OK) return 0;
@@ -52,60 +53,60 @@ static int thrusts(const Loop *L, const double *y, double t, double u[QL_N][3]) 
     return 1;
 }
 
-/* dy/dt of the load and cable coordinates under thrusts u */
-static void rates(Loop *L, const double *y, const double u[QL_N][3], double *k) {
-    static const double zero[3 * N] = {0.0};
-    double full[PR_NX], d[PR_NX], T[N], f[N];
-    memcpy(full, y, NL * sizeof(double));
-    memcpy(full + NL, L->quads, sizeof L->quads);
+/* dy/dt of the load and cable coordinates under thrusts u, into k's load and cable part; y's and
+   k's quadrotor parts are not read */
+static void rates(Loop *L, const ReducedVector *y, const double u[QL_N][3], ReducedVector *k) {
+    static const double zero[N][3] = {{0.0}};
+    ReducedVector full = L->m.st.s; /* the quadrotors as set up: never integrated */
+    double T[N], f[N];
+    memcpy(full.v, y->v, NL * sizeof(double));
     for (int j = 0; j < N; j++) {
         f[j] = 1.0;
-        for (int i = 0; i < 3; i++) full[PR_R_Q + 9 * j + 3 * i + 2] = u[j][i];
+        for (int i = 0; i < 3; i++) full.c.R_Q[j][3 * i + 2] = u[j][i];
     }
-    Drive drive = {f, zero, zero, zero};
-    derivative(&L->m.st.p, full, &drive, d, T);
-    memcpy(k, d, NL * sizeof(double));
+    Drive drive = {f, zero, zero[0], zero[0]};
+    derivative(&L->m.st.p, &full.c, &drive, &k->c, T);
 }
 
 /* One RK4 step from t (IdealLoop.step), then the retraction; 0 if the law failed */
-static int step(Loop *L, double *s, double t, double h, int hold) {
-    double k[4][NL], y[NL], u[QL_N][3];
+static int step(Loop *L, ReducedVector *s, double t, double h, int hold) {
+    ReducedVector k[4], y;
+    double u[QL_N][3];
     static const double c[4] = {0.0, 0.5, 0.5, 1.0};
     for (int stage = 0; stage < 4; stage++) {
-        for (int i = 0; i < NL; i++) y[i] = stage ? s[i] + c[stage] * h * k[stage - 1][i] : s[i];
-        if ((!hold || stage == 0) && !thrusts(L, y, t + c[stage] * h, u)) return 0;
-        rates(L, y, u, k[stage]);
+        for (int i = 0; i < NL; i++) y.v[i] = stage ? s->v[i] + c[stage] * h * k[stage - 1].v[i] : s->v[i];
+        if ((!hold || stage == 0) && !thrusts(L, &y.c, t + c[stage] * h, u)) return 0;
+        rates(L, &y, u, &k[stage]);
     }
     double w = h / 6.0;
-    for (int i = 0; i < NL; i++) s[i] = s[i] + w * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+    for (int i = 0; i < NL; i++) s->v[i] = s->v[i] + w * (k[0].v[i] + 2.0 * k[1].v[i] + 2.0 * k[2].v[i] + k[3].v[i]);
     return 1;
 }
 
 /* e_x = x - x_d at time t */
-static void position_error(const Loop *L, const double *s, double t, double *e) {
+static void position_error(const Loop *L, const ReducedCoords *s, double t, double *e) {
     RefSignals d;
     trajectory_evaluate(&L->ref, t, &d);
-    for (int i = 0; i < 3; i++) e[i] = s[PR_X_L + i] - d.x[i];
+    for (int i = 0; i < 3; i++) e[i] = s->x_L[i] - d.x[i];
 }
 
 static int run(Loop *L, double t0, double h, long steps, int hold, double *e_x, char *message) {
-    double s[PR_NX];
-    memcpy(s, L->m.st.s, sizeof s);
+    ReducedVector s = L->m.st.s;
     for (long k = 0; k < steps; k++) {
         double t = t0 + (double)k * h;
-        position_error(L, s, t, e_x + 3 * k);
-        if (!step(L, s, t, h, hold)) {
+        position_error(L, &s.c, t, e_x + 3 * k);
+        if (!step(L, &s, t, h, hold)) {
             snprintf(message, QL_MESSAGE_MAX, "the load law failed at t = %.6g s (state or thrust not finite)", t);
             return LOOP_LAW_FAILED;
         }
-        if (!all_finite(s, NL) || retract(&L->m, s, t + h) != QL_OK) {
+        if (!all_finite(s.v, NL) || retract(&L->m, &s.c, t + h) != QL_OK) {
             snprintf(message, QL_MESSAGE_MAX, "the closed loop diverged in the step from t = %.6g s: %s", t,
-                     all_finite(s, NL) ? "the load's attitude can no longer be brought back onto SO(3)"
-                                       : "the state is no longer finite");
+                     all_finite(s.v, NL) ? "the load's attitude can no longer be brought back onto SO(3)"
+                                         : "the state is no longer finite");
             return LOOP_DIVERGED;
         }
     }
-    position_error(L, s, t0 + (double)steps * h, e_x + 3 * steps);
+    position_error(L, &s.c, t0 + (double)steps * h, e_x + 3 * steps);
     return LOOP_OK;
 }
 
@@ -147,7 +148,6 @@ EXPORT int ideal_loop_run(const double *reals, double k_x, double k_v, double k_
         snprintf(message, QL_MESSAGE_MAX, "J_L passed its checks but is singular");
         rc = LOOP_BAD_PARAMETERS;
     } else {
-        memcpy(L->quads, L->m.st.s + NL, sizeof L->quads);
         rc = run(L, t0, h, steps, hold, e_x, message);
     }
     free(L);

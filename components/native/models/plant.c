@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "model_common.h"
 #include "plant_params.h"
 #include "py_text.h"
 #include "vec3.h"
@@ -256,35 +257,26 @@ static int check_initial(const Model *m, QlProblemFn problem, void *ctx) {
     return bad;
 }
 
-/* Every check in the order the block makes them; `b` filled when the parameters are valid. */
-static int validate(const Model *m, QlProblemFn problem, void *ctx, Built *b) {
-    int bad = check_plant(m, problem, ctx, b);
+/* Every check in the order the block makes them */
+int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
+    Built b;
+    int bad = check_plant(m, problem, ctx, &b);
     bad += check_integrator(m, problem, ctx);
     if (!bad) {
-        build(m, b);
-        bad += check_stability(m, problem, ctx, b);
+        build(m, &b);
+        bad += check_stability(m, problem, ctx, &b);
     }
     return bad + check_initial(m, problem, ctx);
 }
 
-int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
-    Built b;
-    return validate(m, problem, ctx, &b);
-}
-
 /* -- set-up ------------------------------------------------------------------------------------ */
 
-typedef struct {
-    int count;
-    char name[128];
-    char text[QL_MESSAGE_MAX];
-} First;
+static void ignore_problem(void *ctx, const char *name, const char *text) { (void)ctx, (void)name, (void)text; }
 
-static void keep_first(void *ctx, const char *name, const char *text) {
-    First *f = ctx;
-    if (f->count++) return;
-    snprintf(f->name, sizeof f->name, "%s", name);
-    snprintf(f->text, sizeof f->text, "%s", text);
+/* What set-up derives from parameters that passed model_validate (so k and c raise no problem) */
+static void derive(const Model *m, Built *b) {
+    cable_constants(m, ignore_problem, NULL, &b->k, &b->c);
+    build(m, b);
 }
 
 /* CartesianIntegrator.__init__'s constants */
@@ -406,15 +398,16 @@ static QlStatus check_inputs(Model *m, double t) {
 /* -- the model functions -------------------------------------------------------------------------- */
 
 QlStatus model_setup(Model *m) {
-    First first = {0, "", ""};
+    QlStatus s = ql_validate_first(m);
+    if (s != QL_OK) return s;
     Built b;
-    if (validate(m, keep_first, &first, &b)) return ql_parameter_error(m, first.name, "%s", first.text);
+    derive(m, &b);
     memset(&m->st, 0, sizeof m->st);
     fill_constants(m, &b, &m->st.k);
     m->st.max_step = m->r.integrator_max_step;
     m->st.h_stable = b.h_stable;
     load_initial(m, &b, &m->st.s);
-    QlStatus s = check_inputs(m, m->clock);
+    s = check_inputs(m, m->clock);
     return s != QL_OK ? s : publish(m, m->clock);
 }
 

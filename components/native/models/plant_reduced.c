@@ -199,26 +199,30 @@ static void build_params(const Reals *r, ReducedParams *p) {
 }
 
 /* CoordinateIntegrator.load of the state initial_state builds */
-static void initial_state(const Reals *r, double *s) {
-    v3_copy(r->init_load_x, s + PR_X_L);
-    v3_copy(r->init_load_v, s + PR_V_L);
-    memcpy(s + PR_R_L, r->init_load_R, 9 * sizeof(double));
-    v3_copy(r->init_load_Omega, s + PR_OM_L);
+static void initial_state(const Reals *r, ReducedCoords *s) {
+    v3_copy(r->init_load_x, s->x_L);
+    v3_copy(r->init_load_v, s->v_L);
+    QL_COPY(s->R_L, r->init_load_R);
+    v3_copy(r->init_load_Omega, s->Omega_L);
     for (int j = 0; j < N; j++) {
-        v3_copy(r->init_cable_q[j], s + PR_Q + 3 * j);
-        v3_copy(r->init_cable_omega[j], s + PR_W + 3 * j);
-        tangent_part(s + PR_Q + 3 * j, s + PR_W + 3 * j);
-        memcpy(s + PR_R_Q + 9 * j, r->init_quad_R[j], 9 * sizeof(double));
-        v3_copy(r->init_quad_Omega[j], s + PR_OM_Q + 3 * j);
+        v3_copy(r->init_cable_q[j], s->q[j]);
+        v3_copy(r->init_cable_omega[j], s->omega[j]);
+        tangent_part(s->q[j], s->omega[j]);
+        QL_COPY(s->R_Q[j], r->init_quad_R[j]);
+        v3_copy(r->init_quad_Omega[j], s->Omega_Q[j]);
     }
 }
 
 /* -- dynamics (coordinates.py _common, reduced_accelerations, _quad_attitude_rates, _derivative) ---- */
 
-typedef struct { const double *f, *M, *F_d, *M_d; } Drive;    /* f (n), M (n x 3), dist.F, dist.M */
+typedef struct {
+    const double *f;                /* n */
+    const double (*M)[3];           /* n x 3 */
+    const double *F_d, *M_d;        /* dist.F, dist.M */
+} Drive;
 
 static Drive drive_of(const Reals *r) {
-    Drive u = {r->quad_f, &r->quad_M[0][0], r->dist_F, r->dist_M};
+    Drive u = {r->quad_f, (const double (*)[3])r->quad_M, r->dist_F, r->dist_M};
     return u;
 }
 
@@ -240,8 +244,8 @@ static void sum_HrRt(const Common *c, const double (*w)[3], double *out) {
     }
 }
 
-static void common(const ReducedParams *p, const double *s, const Drive *u, Common *c) {
-    const double *RL = s + PR_R_L, *Om = s + PR_OM_L;
+static void common(const ReducedParams *p, const ReducedCoords *s, const Drive *u, Common *c) {
+    const double *RL = s->R_L, *Om = s->Omega_L;
     double sum_u[3] = {0.0, 0.0, 0.0}, sum_Om2r[3] = {0.0, 0.0, 0.0}, weight[N][3];
     for (int j = 0; j < N; j++) {
         double H[9], a[3], b[3], Om2r[3];
@@ -254,7 +258,7 @@ static void common(const ReducedParams *p, const double *s, const Drive *u, Comm
         v3_cross(Om, a, b);
         m3_vec(RL, b, Om2r);
         for (int i = 0; i < 3; i++) {
-            c->u[j][i] = u->f[j] * s[PR_R_Q + 9 * j + 3 * i + 2];
+            c->u[j][i] = u->f[j] * s->R_Q[j][3 * i + 2];
             c->s0[j][i] = (Om2r[i] + (i == 2 ? p->g : 0.0)) - c->u[j][i] / p->m_Q;
             weight[j][i] = c->u[j][i] - (i == 2 ? p->m_Q * p->g : 0.0);
             sum_u[i] += c->u[j][i];
@@ -301,18 +305,18 @@ static void cable_blocks(const ReducedParams *p, const Common *c, int j, const d
 }
 
 /* The (6 + 3n) system of reduced_accelerations; b: its right-hand side */
-static void reduced_system(const ReducedParams *p, const double *s, const Common *c, double *A, double *b) {
+static void reduced_system(const ReducedParams *p, const ReducedCoords *s, const Common *c, double *A, double *b) {
     double mL = p->m_Q * p->L, w2q[N][3], B[9], sumR[9] = {0}, sumH[9] = {0};
     memset(A, 0, sizeof(double) * NS * NS);
     for (int j = 0; j < N; j++) {
-        const double *w = s + PR_W + 3 * j;
+        const double *w = s->omega[j];
         double w2 = (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
-        for (int i = 0; i < 3; i++) w2q[j][i] = w2 * s[PR_Q + 3 * j + i];
+        for (int i = 0; i < 3; i++) w2q[j][i] = w2 * s->q[j][i];
         for (int i = 0; i < 9; i++) {
             sumR[i] += c->RHr[j][i];
             sumH[i] += c->HrRt[j][i];
         }
-        cable_blocks(p, c, j, s + PR_Q + 3 * j, A, b);
+        cable_blocks(p, c, j, s->q[j], A, b);
     }
     for (int i = 0; i < 9; i++) B[i] = (i % 4 == 0) * p->m_eff;
     put_block(A, 0, 0, B);
@@ -350,7 +354,7 @@ static void quad_attitude_rates(const ReducedParams *p, const double *Om, const 
 }
 
 /* d: the time derivative of every coordinate (R' as a matrix); T: the cables' constraint tensions */
-static void derivative(const ReducedParams *p, const double *s, const Drive *u, double *d, double *T) {
+static void derivative(const ReducedParams *p, const ReducedCoords *s, const Drive *u, ReducedCoords *d, double *T) {
     Common c;
     double A[NS * NS], X[NS];
     common(p, s, u, &c);
@@ -358,43 +362,44 @@ static void derivative(const ReducedParams *p, const double *s, const Drive *u, 
     solve_or_nan(A, X, NS);
     const double *dv = X, *dOm = X + 3;
     double H[9];
-    v3_copy(s + PR_V_L, d + PR_X_L);
-    v3_copy(dv, d + PR_V_L);
-    m3_hat(s + PR_OM_L, H);
-    m3_mul(s + PR_R_L, H, d + PR_R_L);
-    v3_copy(dOm, d + PR_OM_L);
+    v3_copy(s->v_L, d->x_L);
+    v3_copy(dv, d->v_L);
+    m3_hat(s->Omega_L, H);
+    m3_mul(s->R_L, H, d->R_L);
+    v3_copy(dOm, d->Omega_L);
     for (int j = 0; j < N; j++) {
-        const double *q = s + PR_Q + 3 * j, *w = s + PR_W + 3 * j, *Om = s + PR_OM_Q + 3 * j;
+        const double *q = s->q[j], *w = s->omega[j], *Om = s->Omega_Q[j];
         double RdOm[3], along[3];
         m3_vec(c.RHr[j], dOm, RdOm);
         for (int i = 0; i < 3; i++) along[i] = (dv[i] - RdOm[i]) + c.s0[j][i];
         T[j] = p->m_Q * (((q[0] * along[0] + q[1] * along[1]) + q[2] * along[2])
                          + p->L * ((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]));
-        v3_cross(w, q, d + PR_Q + 3 * j);
-        v3_copy(X + 6 + 3 * j, d + PR_W + 3 * j);
+        v3_cross(w, q, d->q[j]);
+        v3_copy(X + 6 + 3 * j, d->omega[j]);
         m3_hat(Om, H);
-        m3_mul(s + PR_R_Q + 9 * j, H, d + PR_R_Q + 9 * j);
-        quad_attitude_rates(p, Om, u->M + 3 * j, d + PR_OM_Q + 3 * j);
+        m3_mul(s->R_Q[j], H, d->R_Q[j]);
+        quad_attitude_rates(p, Om, u->M[j], d->Omega_Q[j]);
     }
 }
 
 /* -- integrator (CoordinateIntegrator.step, _retract) ------------------------------------------------ */
 
-static void axpy(const double *s, double h, const double *d, double *out) {
-    for (int i = 0; i < PR_NX; i++) out[i] = s[i] + h * d[i];
+static void axpy(const ReducedVector *s, double h, const ReducedVector *d, ReducedVector *out) {
+    for (int i = 0; i < PR_NX; i++) out->v[i] = s->v[i] + h * d->v[i];
 }
 
-static void rk4(const ReducedParams *p, double *s, const Drive *u, double hs) {
-    double k1[PR_NX], k2[PR_NX], k3[PR_NX], k4[PR_NX], y[PR_NX], T[N];
-    derivative(p, s, u, k1, T);
-    axpy(s, hs / 2, k1, y);
-    derivative(p, y, u, k2, T);
-    axpy(s, hs / 2, k2, y);
-    derivative(p, y, u, k3, T);
-    axpy(s, hs, k3, y);
-    derivative(p, y, u, k4, T);
+static void rk4(const ReducedParams *p, ReducedVector *s, const Drive *u, double hs) {
+    ReducedVector k1, k2, k3, k4, y;
+    double T[N];
+    derivative(p, &s->c, u, &k1.c, T);
+    axpy(s, hs / 2, &k1, &y);
+    derivative(p, &y.c, u, &k2.c, T);
+    axpy(s, hs / 2, &k2, &y);
+    derivative(p, &y.c, u, &k3.c, T);
+    axpy(s, hs, &k3, &y);
+    derivative(p, &y.c, u, &k4.c, T);
     double w = hs / 6;
-    for (int i = 0; i < PR_NX; i++) s[i] = s[i] + w * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    for (int i = 0; i < PR_NX; i++) s->v[i] = s->v[i] + w * (k1.v[i] + 2 * k2.v[i] + 2 * k3.v[i] + k4.v[i]);
 }
 
 #define POLAR_MAX_ITER 60
@@ -457,10 +462,10 @@ static int project_so3(double *X, double *det) {
 }
 
 /* Back onto the manifold after a sub-step; on failure a NumericalError at time t */
-static QlStatus retract(Model *m, double *s, double t) {
+static QlStatus retract(Model *m, ReducedCoords *s, double t) {
     for (int k = 0; k <= N; k++) {
         double det;
-        if (project_so3(k == 0 ? s + PR_R_L : s + PR_R_Q + 9 * (k - 1), &det) == 0) continue;
+        if (project_so3(k == 0 ? s->R_L : s->R_Q[k - 1], &det) == 0) continue;
         char name[32], b[2][QL_REPR_MAX];
         if (k == 0) snprintf(name, sizeof name, "load.R");
         else snprintf(name, sizeof name, "quad[%d].R", k);
@@ -469,9 +474,9 @@ static QlStatus retract(Model *m, double *s, double t) {
                        MODEL_IDENTIFIER, name, ql_g(det, 3, b[0]), ql_g(t, 6, b[1]));
     }
     for (int j = 0; j < N; j++) {
-        double *q = s + PR_Q + 3 * j, nq = sqrt((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]);
+        double *q = s->q[j], nq = sqrt((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]);
         for (int i = 0; i < 3; i++) q[i] = q[i] / nq;
-        tangent_part(q, s + PR_W + 3 * j);
+        tangent_part(q, s->omega[j]);
     }
     return QL_OK;
 }
@@ -496,24 +501,24 @@ static QlStatus check_inputs(Model *m, double t) {
 }
 
 /* to_bodies' quadrotor j: x_Q = x_L + R_L r_j - L q_j and its rate (dl = 0) */
-static void quadrotor(const ReducedParams *p, const double *s, int j, double *x, double *v) {
-    const double *RL = s + PR_R_L, *q = s + PR_Q + 3 * j;
+static void quadrotor(const ReducedParams *p, const ReducedCoords *s, int j, double *x, double *v) {
+    const double *RL = s->R_L, *q = s->q[j];
     double Rr[3], Or[3], ROr[3], w[3], dq[3];
     m3_vec(RL, p->r[j], Rr);
-    v3_cross(s + PR_OM_L, p->r[j], Or);
+    v3_cross(s->Omega_L, p->r[j], Or);
     m3_vec(RL, Or, ROr);
-    v3_copy(s + PR_W + 3 * j, w);
+    v3_copy(s->omega[j], w);
     tangent_part(q, w);
     v3_cross(w, q, dq);
     for (int i = 0; i < 3; i++) {
-        x[i] = (s[PR_X_L + i] + Rr[i]) - p->L * q[i];
-        v[i] = (s[PR_V_L + i] + ROr[i]) - p->L * dq[i];
+        x[i] = (s->x_L[i] + Rr[i]) - p->L * q[i];
+        v[i] = (s->v_L[i] + ROr[i]) - p->L * dq[i];
     }
 }
 
 /* mechanics.py kinetic_energy */
-static double kinetic_energy(const ReducedParams *p, const double *s, const Reals *o) {
-    const double *v = s + PR_V_L, *Om = s + PR_OM_L;
+static double kinetic_energy(const ReducedParams *p, const ReducedCoords *s, const Reals *o) {
+    const double *v = s->v_L, *Om = s->Omega_L;
     double load = 0.0, spin = 0.0, quads = 0.0, turn = 0.0, half_Om[3], y[3];
     for (int i = 0; i < 3; i++) {
         load += 0.5 * p->m_L * v[i] * v[i];
@@ -522,7 +527,7 @@ static double kinetic_energy(const ReducedParams *p, const double *s, const Real
     m3t_vec(p->J_L, half_Om, y);
     spin = v3_dot(y, Om);
     for (int j = 0; j < N; j++) {
-        const double *W = s + PR_OM_Q + 3 * j;
+        const double *W = s->Omega_Q[j];
         double JW[3];
         m3_vec(p->J_Q, W, JW);
         turn += v3_dot(W, JW);
@@ -532,38 +537,38 @@ static double kinetic_energy(const ReducedParams *p, const double *s, const Real
 }
 
 /* Every output from the state and the inputs, into o */
-static void outputs(const ReducedParams *p, const double *s, const Drive *u, Reals *o, double *T) {
-    double d[PR_NX];
-    derivative(p, s, u, d, T);
-    v3_copy(s + PR_X_L, o->load_x);
-    v3_copy(s + PR_V_L, o->load_v);
-    memcpy(o->load_R, s + PR_R_L, 9 * sizeof(double));
-    v3_copy(s + PR_OM_L, o->load_Omega);
-    v3_copy(d + PR_V_L, o->load_a);
-    v3_copy(d + PR_OM_L, o->load_dOmega);
+static void outputs(const ReducedParams *p, const ReducedCoords *s, const Drive *u, Reals *o, double *T) {
+    ReducedCoords d;
+    derivative(p, s, u, &d, T);
+    v3_copy(s->x_L, o->load_x);
+    v3_copy(s->v_L, o->load_v);
+    QL_COPY(o->load_R, s->R_L);
+    v3_copy(s->Omega_L, o->load_Omega);
+    v3_copy(d.v_L, o->load_a);
+    v3_copy(d.Omega_L, o->load_dOmega);
     double heights = 0.0;
     for (int j = 0; j < N; j++) {
-        v3_copy(s + PR_Q + 3 * j, o->cable_q[j]);
-        v3_copy(s + PR_W + 3 * j, o->cable_omega[j]);
+        v3_copy(s->q[j], o->cable_q[j]);
+        v3_copy(s->omega[j], o->cable_omega[j]);
         o->cable_l[j] = p->L;
         o->cable_dl[j] = 0.0;
         o->cable_tension[j] = T[j];
         quadrotor(p, s, j, o->quad_x[j], o->quad_v[j]);
-        memcpy(o->quad_R[j], s + PR_R_Q + 9 * j, 9 * sizeof(double));
-        v3_copy(s + PR_OM_Q + 3 * j, o->quad_Omega[j]);
+        QL_COPY(o->quad_R[j], s->R_Q[j]);
+        v3_copy(s->Omega_Q[j], o->quad_Omega[j]);
         heights += o->quad_x[j][2];
     }
     o->energy_kinetic = kinetic_energy(p, s, o);
     /* elastic_energy is 0 for l = L */
-    o->energy_potential = p->g * (p->m_L * s[PR_X_L + 2] + p->m_Q * heights) + 0.0;
+    o->energy_potential = p->g * (p->m_L * s->x_L[2] + p->m_Q * heights) + 0.0;
 }
 
-static QlStatus check_manifold(Model *m, const double *s, double t) {
+static QlStatus check_manifold(Model *m, const ReducedCoords *s, double t) {
     char name[32] = "load.R", b[3][QL_REPR_MAX];
-    double worst = orthonormality_error(s + PR_R_L);
+    double worst = orthonormality_error(s->R_L);
     for (int j = 0; j < N; j++) {
-        const double *q = s + PR_Q + 3 * j;
-        double rot = orthonormality_error(s + PR_R_Q + 9 * j), unit = fabs(sqrt(v3_dot(q, q)) - 1.0);
+        const double *q = s->q[j];
+        double rot = orthonormality_error(s->R_Q[j]), unit = fabs(sqrt(v3_dot(q, q)) - 1.0);
         if (rot > worst) {
             worst = rot;
             snprintf(name, sizeof name, "quad[%d].R", j + 1);
@@ -587,9 +592,9 @@ static QlStatus publish(Model *m, double t) {
     Reals o = m->r;
     Drive u = drive_of(&m->r);
     double T[N];
-    outputs(&m->st.p, m->st.s, &u, &o, T);
+    outputs(&m->st.p, &m->st.s.c, &u, &o, T);
     QlStatus status = ql_plant_outputs_finite(m, &o, t);
-    if (status == QL_OK) status = check_manifold(m, m->st.s, t);
+    if (status == QL_OK) status = check_manifold(m, &m->st.s.c, t);
     if (status != QL_OK) return status;
     note_compression(m, T, t);
     m->r = o;
@@ -602,7 +607,7 @@ QlStatus model_setup(Model *m) {
     QlStatus status = ql_validate_first(m);
     if (status != QL_OK) return status;
     build_params(&m->r, &m->st.p);
-    initial_state(&m->r, m->st.s);
+    initial_state(&m->r, &m->st.s.c);
     memset(m->st.compression, 0, sizeof m->st.compression);
     status = check_inputs(m, m->clock);
     return status != QL_OK ? status : publish(m, m->clock);
@@ -615,8 +620,8 @@ QlStatus model_step(Model *m, double t, double h) {
     /* CoordinateIntegrator.substeps; counted in a double, exact for every count a run can reach */
     double count = fmax(1.0, ceil(h / m->st.p.max_step - 1e-9)), hs = h / count;
     for (double k = 0; k < count; k++) {
-        rk4(&m->st.p, m->st.s, &u, hs);
-        status = retract(m, m->st.s, t + h);
+        rk4(&m->st.p, &m->st.s, &u, hs);
+        status = retract(m, &m->st.s.c, t + h);
         if (status != QL_OK) return status;
     }
     return publish(m, t + h);

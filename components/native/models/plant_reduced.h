@@ -6,11 +6,29 @@
 
 #include "cable_compression.h"
 
-/* coordinates.py's CoordState as one array, without l and dl (L and 0 at every instant, so RK4
-   leaves them exactly as they are): x_L, v_L, R_L (row-major), Omega_L, q (n x 3), omega (n x 3),
-   R_Q (n x 3 x 3), Omega_Q (n x 3). */
-enum { PR_X_L = 0, PR_V_L = 3, PR_R_L = 6, PR_OM_L = 15, PR_Q = 18, PR_W = 18 + 3 * QL_N,
-       PR_R_Q = 18 + 6 * QL_N, PR_OM_Q = 18 + 15 * QL_N, PR_NX = 18 + 18 * QL_N };
+/* coordinates.py's CoordState without l and dl (L and 0 at every instant, so RK4 leaves them
+   exactly as they are); rotations row-major. The load's and the cables' coordinates come before
+   the quadrotors': ideal_loop.c integrates only that leading part. */
+typedef struct {
+    double x_L[3], v_L[3], R_L[9], Omega_L[3];
+    double q[QL_N][3], omega[QL_N][3];
+    double R_Q[QL_N][9], Omega_Q[QL_N][3];
+} ReducedCoords;
+
+enum { PR_NX = sizeof(ReducedCoords) / sizeof(double) };
+
+/* RK4 combines whole states, so the members must tile the struct with no padding between them */
+#define PR_MEMBER_SIZE(member) sizeof(((ReducedCoords *)0)->member)
+typedef char pr_coords_unpadded_[sizeof(ReducedCoords) == PR_MEMBER_SIZE(x_L) + PR_MEMBER_SIZE(v_L)
+                                 + PR_MEMBER_SIZE(R_L) + PR_MEMBER_SIZE(Omega_L) + PR_MEMBER_SIZE(q)
+                                 + PR_MEMBER_SIZE(omega) + PR_MEMBER_SIZE(R_Q) + PR_MEMBER_SIZE(Omega_Q) ? 1 : -1];
+#undef PR_MEMBER_SIZE
+
+/* The coordinates by name, or as the one vector RK4's stages combine */
+typedef union {
+    ReducedCoords c;
+    double v[PR_NX];
+} ReducedVector;
 
 /* params.py's PlantParams of the reduced plant, as the integrator reads it */
 typedef struct {
@@ -24,7 +42,7 @@ typedef struct {
 
 typedef struct {
     ReducedParams p;
-    double s[PR_NX];
+    ReducedVector s;
     CompressionEpisode compression[QL_N]; /* cable j's (ql_note_compression) */
 } ModelState;
 
