@@ -564,7 +564,7 @@ def native_markdown(n: dict) -> list[str]:
     p, i, sc = n["plant"], n["instantiate"], n["scenario"]
     lines = ["### Native FMUs against the python flavour", "",
              "Both flavours built by this run (`python -m fmus.build`, native and `--flavour python`, the python "
-             "flavour on its default C kernel) into a folder of its own. Plant.fmu in FMPy "
+             "flavour holding the numpy blocks) into a folder of its own. Plant.fmu in FMPy "
              f"(`fmpy.fmi2.FMU2Slave`): per {p['step_s'] * 1e3:g} ms step, set the four thrusts "
              f"(quad[j].f = {p['thrust_N']:.3f} N, hover), fmi2DoStep, get all {p['outputs']} outputs, on arrays "
              f"built once as the fmu backend does; {p['steps_per_round']} steps per round, a fresh instance each "
