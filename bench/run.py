@@ -14,7 +14,7 @@ alone" section is bench/plant_bench.py's). Sections:
   stiffness  wall time at plant cable.eps = 0.001 over cable.eps = 0.1
   size       paper_nominal with --set quadrotors=N, N = 3 .. 8, both backends: wall time per step
              against N, and the fitted exponent of N
-  sweep      cases per minute on 1 and 2 processes (orchestrator.sweep_run.run_sweep), parallel efficiency
+  sweep      cases per minute on 1 and 2 processes (orchestrator.study.sweep_run.run_sweep), parallel efficiency
   profile    cProfile of paper_nominal: top ten functions by cumulative and by own time
   native     native (C) FMUs against the python flavour (pythonfmu), both built here: Plant.fmu in FMPy
              per 2 ms step and its fmi2Instantiate; paper_nominal's own 40 s through the native FMUs
@@ -238,10 +238,10 @@ stop_time = {stop}
 
 
 def sweep(args, tmp) -> dict:
-    """Cases per minute through orchestrator.sweep_run.run_sweep on 1 and 2 worker processes,
+    """Cases per minute through orchestrator.study.sweep_run.run_sweep on 1 and 2 worker processes,
     each measurement in a fresh output folder (so no finished case is reused)."""
-    from orchestrator.sweep import load_sweep
-    from orchestrator.sweep_run import run_sweep
+    from orchestrator.study.sweep import load_sweep
+    from orchestrator.study.sweep_run import run_sweep
     cases = 4
     # k_x = 19..22: around k_x = 23 the abrupt 3.4 m start drives cables into compression and the loop
     # amplifies round-off by ~1e5 per 0.1 s, so whether a case diverges depends on the last bit.
@@ -518,7 +518,7 @@ def markdown(args, res: dict) -> list[str]:
             lines += [f"Not measured: {w['why']}.", ""]
         else:
             lines += [f"{w['cases']} cases of paper_nominal ({w['sim_time_s']} s each, direct backend, the "
-                      "load controller's k_x varied) through `orchestrator.sweep_run.run_sweep`, a fresh output "
+                      "load controller's k_x varied) through `orchestrator.study.sweep_run.run_sweep`, a fresh output "
                       f"folder each time; median of {w['repeats']}"
                       + (f" (wall times, s: 1 process {w['walls']['1']}, 2 processes {w['walls']['2']})"
                          if "walls" in w else "") + ".", ""]

@@ -1,4 +1,4 @@
-from .cli import main
+from .app.cli import main
 from .leave import entry
 
 entry(main)

@@ -108,7 +108,7 @@ def _apply(f, x):
     return f(x)
 
 
-def _version(package: str) -> str | None:
+def package_version(package: str) -> str | None:
     try:
         return importlib.metadata.version(package)
     except importlib.metadata.PackageNotFoundError:
@@ -133,7 +133,7 @@ def environment() -> dict:
     """Versions and source revision, so a result can be traced to what produced it."""
     root = Path(__file__).resolve().parents[1]
     return {"python": platform.python_version(), "platform": platform.platform(),
-            **{p: _version(p) for p in ("numpy", "fmpy", "pythonfmu")}, "git": _git(root)}
+            **{p: package_version(p) for p in ("numpy", "fmpy", "pythonfmu")}, "git": _git(root)}
 
 
 def write_summary(folder: Path, summary: dict) -> Path:

@@ -1,6 +1,6 @@
 """The quadload command line in child processes, quickly: one server process imports the CLI once
 (multiprocessing's forkserver) and forks a child per command, so a test can start many runs, race
-them and signal them. Each child is the real CLI (orchestrator.cli.main, left through
+them and signal them. Each child is the real CLI (orchestrator.app.cli.main, left through
 orchestrator.leave as the console script leaves) in a process of its own, with stdout and stderr in
 files and the signal dispositions of a process started from a terminal; optionally under a file-size
 limit (RLIMIT_FSIZE, with SIGXFSZ ignored so that a write past it fails with EFBIG), or waiting for
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 CONTEXT = multiprocessing.get_context("forkserver")
-CONTEXT.set_forkserver_preload(["cli_children", "orchestrator.cli", "orchestrator.run", "orchestrator.figures",
-                                "orchestrator.plot", "orchestrator.backends.direct", "matplotlib.pyplot"])
+CONTEXT.set_forkserver_preload(["cli_children", "orchestrator.app.cli", "orchestrator.run", "orchestrator.app.figures",
+                                "orchestrator.app.plot", "orchestrator.backends.direct", "matplotlib.pyplot"])
 
 
 def _redirect(fd: int, path: Path) -> None:
@@ -40,7 +40,7 @@ def _child(argv, cwd, stdout, stderr, fsize, go) -> None:
         resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
     if go is not None:
         go.wait(60)
-    from orchestrator.cli import main
+    from orchestrator.app.cli import main
     from orchestrator.leave import leave
     leave(main([str(a) for a in argv]))
 

@@ -34,7 +34,7 @@ def registered_fmus(fmu_dir, toy_fmus, plant_fmus) -> Path:
 @pytest.fixture
 def quadload(capsys):
     """quadload(*argv) -> (exit status, stdout, stderr) of the CLI, run in this process."""
-    from orchestrator.cli import main
+    from orchestrator.app.cli import main
 
     def run(*argv):
         capsys.readouterr()

@@ -25,7 +25,7 @@ def _once(name: str, make):
 
 def cli(*argv) -> tuple[int, str, str]:
     """(exit status, stdout, stderr) of `quadload ARGV` run in this process."""
-    from orchestrator.cli import main
+    from orchestrator.app.cli import main
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         rc = main([str(a) for a in argv])

@@ -12,8 +12,8 @@ from matplotlib import colors
 from PIL import Image
 
 from components.plant.params import BOX_SIZE, PlantParams, box_inertia
-from orchestrator import animate as anim
-from orchestrator.scene import read_scene
+from orchestrator.app import animate as anim
+from orchestrator.app.scene import read_scene
 from orchestrator_fixtures import SCENARIOS
 from report_fixtures import PAPER_SECONDS, cli, paper_animation, paper_run  # noqa: F401
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from orchestrator.cli import parser
+from orchestrator.app.cli import parser
 from orchestrator_fixtures import quadload, registered_fmus  # noqa: F401 (fixtures)
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,7 +1,7 @@
 """A run's folder gets the paper's figures (PNG), for the signals that were recorded."""
 from __future__ import annotations
 
-from orchestrator.figures import paper_figures
+from orchestrator.app.figures import paper_figures
 from orchestrator.run import run_scenario
 from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401
 

@@ -175,7 +175,7 @@ def test_a_bad_parameter_fails_initialisation_and_frees_everything(tmp_path, reg
 def test_progress_bar_shows_simulated_time_wall_time_and_eta():
     import io
 
-    from orchestrator.progress import ProgressBar
+    from orchestrator.app.progress import ProgressBar
     stream = io.StringIO()
     bar = ProgressBar(stream, every=0.0)
     bar.start([], [], 0.0, 2.0)

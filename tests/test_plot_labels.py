@@ -7,9 +7,9 @@ import re
 
 import pytest
 
-import orchestrator.figures
-import orchestrator.plot
-from orchestrator.plot import PER_PAGE, plot
+import orchestrator.app.figures
+import orchestrator.app.plot
+from orchestrator.app.plot import PER_PAGE, plot
 from orchestrator.run import run_scenario
 from orchestrator_fixtures import SCENARIOS
 
@@ -17,7 +17,7 @@ UNIT = re.compile(r"\S \[[^\]]+\]$")      # "<what> [<unit>]"
 
 
 def has_unit(label: str) -> bool:
-    return bool(UNIT.search(label)) and orchestrator.plot.UNKNOWN not in label
+    return bool(UNIT.search(label)) and orchestrator.app.plot.UNKNOWN not in label
 
 
 RECORD = ('record.variables=["ref.ref.x[*]", "ref.ref.v[*]", "ref.ref.R[*]", "plant.load.*", "plant.cable[*].tension", '
@@ -35,13 +35,13 @@ def drawn(tmp_path_factory):
     assert r.status == "ok", r.error
     figures, said = [], []
     with pytest.MonkeyPatch.context() as mp:
-        for module in (orchestrator.plot, orchestrator.figures):
+        for module in (orchestrator.app.plot, orchestrator.app.figures):
             def keep(fig, path, save=module.save_figure, **options):
                 figures.append((path.name, fig))
                 return save(fig, path, **options)
             mp.setattr(module, "save_figure", keep)
         pages = plot(r.folder, on_notice=said.append)
-        written = orchestrator.figures.paper_figures(r.folder)
+        written = orchestrator.app.figures.paper_figures(r.folder)
     return r.folder, pages, written, said, figures
 
 
@@ -79,7 +79,7 @@ def test_every_axis_of_every_figure_has_a_label_with_a_unit(drawn):
 
 def test_a_results_plot_of_more_groups_than_fit_writes_pages_and_says_how_many(drawn):
     folder, pages, _, said, figures = drawn
-    assert len(orchestrator.plot.groups(orchestrator.plot.read_results(folder)[0])) == GROUPS
+    assert len(orchestrator.app.plot.groups(orchestrator.app.plot.read_results(folder)[0])) == GROUPS
     assert [len(fig.axes) for name, fig in figures if name.startswith("results")] == [PER_PAGE, GROUPS - PER_PAGE]
     assert [p.name for p in pages] == ["results.png", "results_2.png"] and all(p.is_file() for p in pages)
     assert said == [f"{GROUPS} signal groups, {PER_PAGE} per page: 2 pages, {pages[0]} to results_2.png"]

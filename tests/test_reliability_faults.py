@@ -1,4 +1,4 @@
-"""Fault injection at every FMI call the master makes (orchestrator/faults.py wraps FMPy's
+"""Fault injection at every FMI call the master makes (orchestrator/testing/faults.py wraps FMPy's
 FMU2Slave): the run reports which instance and call failed, frees every instance, keeps what was
 recorded (a prefix of the fault-free CSV), says "failed" in summary.json and exits with status 1.
 A Python exception inside an FMU's do_step is an FMI status, not a crashed host (ToyFaulty)."""
@@ -12,7 +12,7 @@ import sys
 import pytest
 
 from conftest import ROOT
-from orchestrator.faults import CALLS, Fault, inject
+from orchestrator.testing.faults import CALLS, Fault, inject
 from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401
 
 LOOP = SCENARIOS / "toy_loop.toml"  # integrator -> gain -> integrator, 0.01 s steps
@@ -148,9 +148,9 @@ def _cli(*args, env=None):
 
 
 def test_through_the_command_line_in_a_fresh_process(tmp_path, registered_fmus):
-    """python -m orchestrator.faults ... run: the real CLI, its exit status and its files."""
+    """python -m orchestrator.testing.faults ... run: the real CLI, its exit status and its files."""
     out = tmp_path / "hover"
-    r = _cli("orchestrator.faults", "--fault", "plant.fmi2DoStep:4=error", "run", SCENARIOS / "plant_hover.toml",
+    r = _cli("orchestrator.testing.faults", "--fault", "plant.fmi2DoStep:4=error", "run", SCENARIOS / "plant_hover.toml",
              "--fmus", registered_fmus, "--out", out, "--set", "stop_time=0.01")
     assert r.returncode == 1, r.stderr
     assert r.stderr.strip().splitlines()[-3:] == [

@@ -85,8 +85,8 @@ def test_every_command_refuses_a_locked_folder_before_touching_a_file(tmp_path, 
                                                                         registered_fmus):  # noqa: F811
     """run, plot, export and study (and its sweeps) into a folder another run holds: one line naming
     folder and holder, exit 1, and every file there as it was."""
-    from orchestrator.sweep import load_sweep
-    from orchestrator.sweep_run import run_sweep
+    from orchestrator.study.sweep import load_sweep
+    from orchestrator.study.sweep_run import run_sweep
 
     folder = tmp_path / "held"
     folder.mkdir()
@@ -506,8 +506,8 @@ def test_a_study_whose_worker_is_killed_mid_case_resumes_to_the_bytes_of_a_clean
 
 
 def test_a_sweep_runs_again_a_case_whose_summary_says_it_did_not_finish(tmp_path):
-    from orchestrator.sweep import load_sweep
-    from orchestrator.sweep_run import run_sweep
+    from orchestrator.study.sweep import load_sweep
+    from orchestrator.study.sweep_run import run_sweep
 
     sweep = tmp_path / "sw.toml"
     sweep.write_text(STUDY_SWEEP.replace("stop_time = 40.0", "stop_time = 1.0"))

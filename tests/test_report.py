@@ -6,7 +6,7 @@ import json
 import re
 
 from components.control import paper_gains
-from orchestrator.report import FIGURES
+from orchestrator.app.report import FIGURES
 from orchestrator_fixtures import SCENARIOS
 from report_fixtures import cli, paper_animation, paper_report, paper_run  # noqa: F401
 
@@ -116,7 +116,7 @@ def test_report_needs_a_run_summary(tmp_path):
 
 
 def test_warnings_show_as_the_run_summarised_them_with_every_episode():
-    from orchestrator.report import _warnings
+    from orchestrator.app.report import _warnings
     text = _warnings({"warnings": ["instance 'plant': Plant: cable 3 in compression 2 times from t = 0.028 s to "
                                    "0.2 s, worst tension -1.7 N"],
                       "episodes": [{"instance": "plant", "subject": "cable 3", "condition": "compression",
@@ -129,7 +129,7 @@ def test_warnings_show_as_the_run_summarised_them_with_every_episode():
 
 
 def test_the_paper_gains_table_is_for_the_papers_nominal_case_only():
-    from orchestrator.report import _paper_gains
+    from orchestrator.app.report import _paper_gains
     rows = [{"label": a, "mse": 0.1, "reference_mse": r} for a, r in zip("xyz", (0.0398, 0.0804, 0.1048))]
     assert _paper_gains({"signals": rows}) == ""          # the disturbed case: the stored figures are nominal
     for row, r in zip(rows, PAPER_MSE):

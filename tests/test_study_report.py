@@ -6,8 +6,8 @@ import re
 import pytest
 
 from orchestrator.errors import ScenarioError
-from orchestrator.study import fmt, slope
-from orchestrator.study_report import study
+from orchestrator.study.analysis import fmt, slope
+from orchestrator.study.report import study
 from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401 (fixtures)
 
 SWEEPS = ["sweep_cable_eps", "sweep_attitude_eps", "sweep_rates", "sweep_coupling", "sweep_disturbance",

@@ -13,11 +13,11 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import ScenarioError
-from orchestrator.sweep import load_sweep, toml_value
-from orchestrator.sweep_run import CASE_FILE, run_sweep
+from orchestrator.study.sweep import load_sweep, toml_value
+from orchestrator.study.sweep_run import CASE_FILE, run_sweep
 
-from orchestrator.study import check_study
-from orchestrator.sweep_run import check_cases
+from orchestrator.study.analysis import check_study
+from orchestrator.study.sweep_run import check_cases
 from orchestrator_fixtures import SCENARIOS, SWEEP_FILES, registered_fmus  # noqa: F401 (fixture)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,8 +124,8 @@ def _sweep_in_subprocess(path: Path, out: Path) -> subprocess.Popen:
     # A shell's background job inherits SIGINT ignored (and Python keeps it so): give Ctrl-C back.
     code = textwrap.dedent(f"""
         import signal
-        from orchestrator.sweep import load_sweep
-        from orchestrator.sweep_run import run_sweep
+        from orchestrator.study.sweep import load_sweep
+        from orchestrator.study.sweep_run import run_sweep
         if __name__ == "__main__":
             signal.signal(signal.SIGINT, signal.default_int_handler)
             run_sweep(load_sweep({str(path)!r}), {str(out)!r}, workers=1)
@@ -201,7 +201,7 @@ def test_every_shipped_sweep_file_checks_with_its_cases_and_study(path, quick, r
 def test_the_case_progress_bar_counts_cases_failures_and_ends_its_line():
     import io
 
-    from orchestrator.progress import CaseBar
+    from orchestrator.app.progress import CaseBar
     out = io.StringIO()
     bar = CaseBar(out)
     bar("sweep_rates", 5, 20, 1, 30.0)

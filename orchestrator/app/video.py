@@ -13,7 +13,7 @@ from typing import Callable, Iterable
 
 from PIL import Image
 
-from . import atomic
+from .. import atomic
 
 FORMATS = (".gif", ".mp4")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 import time as clock
 
-from .observers import Observer
+from ..observers import Observer
 
 
 def draw(stream, done: float, what: str, wall: float, width: int = 30, end: str = "") -> None:

@@ -4,7 +4,7 @@ had returned that status, to test what the master does then (tests/test_reliabil
     with inject(Fault("fmi2DoStep", "plant", nth=3, status="error")):
         run_scenario(...)
 
-    python -m orchestrator.faults --fault plant.fmi2DoStep:3=error run scenarios/plant_hover.toml ...
+    python -m orchestrator.testing.faults --fault plant.fmi2DoStep:3=error run scenarios/plant_hover.toml ...
 
 Nothing in the orchestrator knows of this module: for the duration of the `with` it replaces
 methods of FMPy's FMU2Slave, the class the backend drives, and has the master step in Python
@@ -89,7 +89,7 @@ class inject:
         return FMU2Slave, CALLS[call]
 
     def __enter__(self) -> "inject":
-        from . import algorithm
+        from .. import algorithm
         # the master's C loop calls the FMUs past FMPy: step in Python, where the faults are
         self._compiled, algorithm.COMPILED = algorithm.COMPILED, False
         for call in {f.call for f in self.faults}:
@@ -105,7 +105,7 @@ class inject:
             else:
                 setattr(cls, method, original)
         self._saved.clear()
-        from . import algorithm
+        from .. import algorithm
         algorithm.COMPILED = self._compiled
 
     def _due(self, instance: str, call: str) -> Fault | None:
@@ -133,7 +133,7 @@ class inject:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m orchestrator.faults", description="Run the quadload command "
+    ap = argparse.ArgumentParser(prog="python -m orchestrator.testing.faults", description="Run the quadload command "
                                  "with injected FMI failures (fmu backend), e.g. --fault plant.fmi2DoStep:3=error run "
                                  "scenarios/plant_hover.toml")
     ap.add_argument("--fault", action="append", default=[], metavar="INSTANCE.CALL[:N][=STATUS]",
@@ -145,11 +145,11 @@ def main(argv=None) -> int:
         faults = [Fault.parse(f) for f in args.fault]
     except ValueError as e:
         ap.error(str(e))
-    from .cli import main as quadload
+    from ..app.cli import main as quadload
     with inject(*faults):
         return quadload(args.command)
 
 
 if __name__ == "__main__":
-    from .leave import entry
+    from ..leave import entry
     entry(main)

@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import patterns
-from .errors import ScenarioError
-from .plot import read_results
+from .. import patterns
+from ..errors import ScenarioError
+from ..results import read_results
 from .sweep import Sweep
 from .sweep_run import CaseResult
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import save_figure
-from .results import read_results
+from ..atomic import save_figure
+from ..results import read_results
 
 LOAD, REF = "plant.load.x[{}]", "ref.ref.x[{}]"
 AXES = ("x", "y", "z")

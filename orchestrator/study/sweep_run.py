@@ -25,9 +25,9 @@ from pathlib import Path
 
 from components.errors import QuadloadError
 
-from .errors import ScenarioError
-from .lock import folder_lock
-from .results import load_summary
+from ..errors import ScenarioError
+from ..lock import folder_lock
+from ..results import load_summary
 from .sweep import Case, Sweep
 
 CASE_FILE = "case.json"
@@ -49,7 +49,7 @@ class CaseResult:
 
 def run_case(base: str, assignments: tuple[str, ...], backend: str, fmu_dir: str | None) -> dict:
     """Worker side: one co-simulation in a temporary folder -> its files (bytes), status and error."""
-    from .run import run_scenario
+    from ..run import run_scenario
     with _one_at_a_time, tempfile.TemporaryDirectory(prefix="quadload-case-") as tmp:
         result = run_scenario(Path(base), Path(tmp), assignments, backend, Path(fmu_dir) if fmu_dir else None)
         files = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir()) if p.is_file()}
@@ -118,7 +118,7 @@ def executor(workers: int | None = None, scheduler: str | None = None):
 
 def check_cases(sweep: Sweep, fmu_dir: Path | None = None) -> None:
     """Every case's scenario loads and connects (ScenarioError naming the case), before any runs."""
-    from .run import check_scenario
+    from ..run import check_scenario
     for case in sweep.cases:
         try:
             check_scenario(sweep.base, case.assignments, sweep.backend, fmu_dir)

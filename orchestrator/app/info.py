@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import patterns
-from .models import from_model_description
+from .. import patterns
+from ..models import from_model_description
 
 
 def describe(path: Path, causalities=("parameter", "input", "output"), names=()) -> str:

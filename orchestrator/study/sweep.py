@@ -13,7 +13,7 @@
     name = "reduced"
     set = { "instances.plant.model" = "PlantReduced" }
     [quick]                               # --quick: replaces entries of set, grid (per axis) and cases
-    [study]                               # what `quadload study` makes of the results (orchestrator/study.py)
+    [study]                               # what `quadload study` makes of the results (orchestrator/study/analysis.py)
 
 A case's folder name is a hash of what determines its result (base scenario text, backend, settings),
 so a re-run reuses exactly the finished cases and nothing else. See docs/study.md.
@@ -27,8 +27,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import ScenarioError
-from .scenario import read_toml
+from ..errors import ScenarioError
+from ..scenario import read_toml
 
 BACKENDS = ("fmu", "direct")
 TOP = {"description": "free text", "title": "the study report's title (default: 'Timescale-separation study')",

@@ -12,9 +12,9 @@ import base64
 import html
 from pathlib import Path
 
-from . import atomic
-from .results import CSV_NAME, SUMMARY_NAME, load_summary
-from .results import _version as package_version
+from .. import atomic
+from ..results import CSV_NAME, SUMMARY_NAME, load_summary
+from ..results import package_version
 
 REPORT_NAME = "report.html"
 FIGURES = (("tracking.png", "Load position against the reference (the paper's Fig. 3)"),
@@ -196,8 +196,8 @@ def write_report(results: Path, on_notice=None, on_warning=None) -> Path:
     """RESULTS/report.html from the folder's summary.json and results.csv (figures and animation made as
     needed), holding the folder while it writes; each file is listed as the run's own before it is written."""
     from .figures import paper_figures
-    from .lock import folder_lock
-    from .run_folder import claim
+    from ..lock import folder_lock
+    from ..run_folder import claim
     folder = Path(results)
     with folder_lock(folder, "report", on_notice, create=False):
         s = load_summary(folder, on_warning)

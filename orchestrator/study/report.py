@@ -1,4 +1,4 @@
-"""`quadload study`: run sweeps, analyse them (study.py) and write report.md with a PNG and a CSV
+"""`quadload study`: run sweeps, analyse them (analysis.py) and write report.md with a PNG and a CSV
 table per sweep. Only what the inputs determine goes into the files (no wall times, no dates), so the
 same sweeps give the same bytes."""
 from __future__ import annotations
@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import atomic
-from .lock import folder_lock
-from .study import Section, analyse, check_study, fmt
+from .. import atomic
+from ..lock import folder_lock
+from .analysis import Section, analyse, check_study, fmt
 from .sweep import load_sweep
 from .sweep_run import check_cases, run_sweep
 

@@ -1,9 +1,8 @@
 """A short plant demo: Plant.fmu alone in FMPy, hovering, then a thrust pulse on one quadrotor.
 
-    python -m orchestrator.demo --fmus build/fmus --out results/demo
+    python -m orchestrator.app.demo --fmus build/fmus --out results/demo
 
-Until the controllers and the master land, this is the project's main job: it shows that the
-exported plant runs in an independent importer and writes its trajectory as CSV.
+It shows that the exported plant runs in an independent importer, and writes its trajectory as CSV.
 """
 from __future__ import annotations
 

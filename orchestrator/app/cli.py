@@ -11,17 +11,17 @@ from pathlib import Path
 
 from components.errors import QuadloadError
 
-from .backends import BACKENDS, RUNNERS
-from .signals import Interrupted, exit_status, interrupts, stop_requests
-from .signals import name as signal_name
-from .timebase import to_seconds
+from ..backends import BACKENDS, RUNNERS
+from ..signals import Interrupted, exit_status, interrupts, stop_requests
+from ..signals import name as signal_name
+from ..timebase import to_seconds
 
 PROG = "quadload"
 
 
 def _run(args) -> int:
     from .progress import ProgressBar
-    from .run import run_scenario
+    from ..run import run_scenario
 
     show = not args.quiet and sys.stderr.isatty()
 
@@ -45,7 +45,7 @@ def _run(args) -> int:
     m = result.summary["metrics"]
     print(f"{result.folder}: {m['samples']} samples to t = {m['final_time']} s in {result.timings['wall']:.3f} s")
     if result.summary.get("scores"):
-        from .scoring import table
+        from ..scoring import table
         print(table(result.summary["scores"]))
     if args.report:
         from .report import write_report
@@ -74,7 +74,7 @@ def _study(args) -> int:
     import shlex
 
     from .progress import CaseBar
-    from .study_report import study
+    from ..study.report import study
     command = "quadload study " + " ".join(shlex.quote(str(f)) for f in args.sweeps) + f" --out {shlex.quote(str(args.out))}" \
         + (" --quick" if args.quick else "")
     report = study(args.sweeps, args.out, args.quick, args.workers, args.scheduler, args.fmus, args.backend,
@@ -84,7 +84,7 @@ def _study(args) -> int:
 
 
 def _check(args) -> int:
-    from .value_check import check_values
+    from ..value_check import check_values
     checked = check_values(args.scenario, args.set, args.backend, args.fmus, on_notice=_note)
     st = checked.structure
     sc = st.scenario
@@ -107,10 +107,10 @@ def _check(args) -> int:
 
 def _plot(args) -> int:
     from .figures import paper_figures
-    from .lock import folder_lock
+    from ..lock import folder_lock
     from .plot import plot, plot_target
-    from .results import load_summary
-    from .run_folder import claim
+    from ..results import load_summary
+    from ..run_folder import claim
 
     results = Path(args.results)
     if not results.exists():
@@ -138,7 +138,7 @@ def _plot(args) -> int:
 
 
 def _export(args) -> int:
-    from .export import export_scenario
+    from ..export import export_scenario
     result = export_scenario(args.scenario, args.out, args.set, args.fmus, on_notice=_note)
     for w in result.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
@@ -149,8 +149,8 @@ def _export(args) -> int:
 
 def _animate(args) -> int:
     from .animate import animate
-    from .lock import folder_lock
-    from .run_folder import claim
+    from ..lock import folder_lock
+    from ..run_folder import claim
 
     results = Path(args.results)
     folder = results if results.is_dir() else results.parent
@@ -306,7 +306,7 @@ def main(argv=None) -> int:
 
 def run() -> None:
     """The `quadload` console script."""
-    from .leave import entry
+    from ..leave import entry
     entry(main)
 
 

@@ -20,7 +20,7 @@ from components.errors import QuadloadError
 from components.plant.params import BOX_SIZE
 
 from .figures import REF
-from .results import CSV_NAME, load_summary, read_results
+from ..results import CSV_NAME, load_summary, read_results
 
 
 class MissingSignals(QuadloadError, ValueError):

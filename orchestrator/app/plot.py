@@ -9,9 +9,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from . import patterns
-from .atomic import figure_path, save_figure
-from .results import csv_column, load_summary, read_results
+from .. import patterns
+from ..atomic import figure_path, save_figure
+from ..results import csv_column, load_summary, read_results
 
 INDEX = re.compile(r"\[[^\]]*\]$")
 PER_PAGE = 16
