@@ -1,7 +1,8 @@
 """FMI 2.0 co-simulation face of a Block, on pythonfmu's Fmi2Slave: mapping only, no physics.
 
-fmus/build.py copies this module next to a private copy of `components` inside each FMU, and the
-generated entry module subclasses `BlockSlave` with a `make_block()`. Keep it free of module-level
+fmus/python_build.py copies this module, and the fmus modules it imports (description.py: the
+modelDescription; state_codec.py: FMU states as JSON), next to a private copy of `components` inside
+each FMU, and the generated entry module subclasses `BlockSlave` with a `make_block()`. Keep it free of module-level
 mutable state: every FMU built from the same source shares this module in a host process.
 
 How pythonfmu 0.7.0's C++ wrapper turns Python outcomes into FMI statuses (measured):
@@ -22,13 +23,13 @@ import uuid
 from pathlib import Path
 from xml.etree.ElementTree import Element
 
-import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu import __version__ as PYTHONFMU_VERSION
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .description import START_VALUES, model_description
+from .state_codec import decode, encode
 
 _SCALAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
@@ -257,44 +258,3 @@ def _printf_safe(msg: str) -> str:
     # pythonfmu hands the text to the host's logger as its printf format string
     return msg.replace("%", "%%")
 
-
-# ======================================================================================
-# JSON-safe encoding of block states: no pickle, exact for floats (repr round-trips; NaN/Inf
-# use Python json's literals). Tagged dicts keep what JSON would lose: tuples, arrays, odd keys.
-def encode(x):
-    if x is None or type(x) in (bool, int, float, str):
-        return x
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x)
-    if isinstance(x, np.ndarray):
-        if x.dtype.kind not in "biuf":
-            raise TypeError(f"cannot encode an array of dtype {x.dtype} in an FMU state")
-        return {"__ndarray__": x.ravel().tolist(), "dtype": x.dtype.str, "shape": list(x.shape)}
-    if isinstance(x, list):
-        return [encode(i) for i in x]
-    if isinstance(x, tuple):
-        return {"__tuple__": [encode(i) for i in x]}
-    if isinstance(x, dict):
-        if all(isinstance(k, str) and not k.startswith("__") for k in x):
-            return {k: encode(v) for k, v in x.items()}
-        return {"__items__": [[encode(k), encode(v)] for k, v in x.items()]}
-    raise TypeError(f"cannot encode a {type(x).__name__} in an FMU state; use numbers, strings, "
-                    "lists, tuples, dicts or numpy arrays")
-
-
-def decode(x):
-    if isinstance(x, list):
-        return [decode(i) for i in x]
-    if not isinstance(x, dict):
-        return x
-    if "__ndarray__" in x:
-        return np.array(x["__ndarray__"], dtype=np.dtype(x["dtype"])).reshape(x["shape"])
-    if "__tuple__" in x:
-        return tuple(decode(i) for i in x["__tuple__"])
-    if "__items__" in x:
-        return {decode(k): decode(v) for k, v in x["__items__"]}
-    return {k: decode(v) for k, v in x.items()}

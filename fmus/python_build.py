@@ -2,7 +2,8 @@
 
 The way to change the physics in Python and still export it. Inside each FMU, resources/ holds
     <Name>_<hash>.py   entry module (named in slavemodule.txt) with `class <Name>(Fmi2Slave)`
-    ql_<hash>/         a private copy of the Python of `components` plus fmus/adapter.py
+    ql_<hash>/         a private copy of the Python of `components` plus fmus/adapter.py and the
+                       fmus modules it imports (slave_modules)
     pythonfmu/         pythonfmu's Python side, added by FmuBuilder
 The FMU contains the Python blocks, the numpy oracle, and no C: its `kernel` parameter starts at
 "numpy" and refuses "native", which names the native flavour (components/kernel.py numpy_only).
@@ -37,11 +38,28 @@ from .registry import entry
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def slave_modules(root: Path = ROOT) -> list[str]:
+    """adapter.py and the fmus modules it imports, directly or not (file names under fmus/).
+
+    Found from the relative imports, so a module split off the adapter travels into the FMU
+    without a list to keep up; the bundle has no fmus package, so only relative imports work there."""
+    found, todo = [], ["adapter.py"]
+    while todo:
+        name = todo.pop()
+        if name in found:
+            continue
+        found.append(name)
+        for node in ast.walk(ast.parse((root / "fmus" / name).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
+                todo.append(node.module.replace(".", "/") + ".py")
+    return sorted(found)
+
+
 def bundle_sources(root: Path = ROOT) -> dict[str, Path]:
-    """Bundle-relative path -> source file: the Python of components/ and the adapter."""
+    """Bundle-relative path -> source file: the Python of components/ and the adapter's modules."""
     files = {p.relative_to(root).as_posix(): p
              for p in sorted((root / "components").rglob("*.py")) if "__pycache__" not in p.parts}
-    for module in ("adapter.py", "description.py"):
+    for module in slave_modules(root):
         files[module] = root / "fmus" / module
     return files
 

@@ -188,7 +188,7 @@ def test_roll_back_and_re_evaluation_at_one_time_give_identical_outputs():
     """Roll-back through the FMU state encoding (JSON) into the same and a fresh instance; and a
     second evaluation at the same clock (what `get` does after inputs are set) must not count as a
     sample of the differentiator."""
-    from fmus.adapter import decode, encode
+    from fmus.state_codec import decode, encode
 
     outs = [v.name for v in AttitudeController.interface.of("output")]
 

@@ -35,7 +35,7 @@ import pytest
 from components.control.attitude import PARALLEL_TOL, AttitudeController
 from components.interface import mat, vec
 from components.manifold import MANIFOLD_TOL, expm_so3, normalize
-from fmus.adapter import decode, encode
+from fmus.state_codec import decode, encode
 
 U = np.finfo(float).eps
 TOL = 32                          # in units of U, on the scales of the module docstring

@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 
 from components.toys import Gain, Integrator
 from conftest import ROOT, TOYS, build_fmus
-from fmus import adapter
+from fmus import state_codec
 from fmus import python_build as build
 
 STEP = 0.01
@@ -189,12 +189,12 @@ def test_fmu_state_roll_back_is_exact(toy_fmus, open_fmu):
 def test_state_codec_round_trips_exactly():
     state = {"a": np.array([[0.1, np.nan], [np.inf, -0.0]]), "t": (1, "x", [np.float64(1 / 3)]),
              "i": np.arange(3, dtype=np.int32), 5: {"__odd": None}, "b": np.bool_(True), "n": np.int64(7)}
-    back = adapter.decode(json.loads(json.dumps(adapter.encode(state))))
+    back = state_codec.decode(json.loads(json.dumps(state_codec.encode(state))))
     np.testing.assert_array_equal(back["a"], state["a"])
     assert back["i"].dtype == np.int32 and back["t"] == (1, "x", [1 / 3]) and back[5] == {"__odd": None}
     assert back["b"] is True and back["n"] == 7
     with pytest.raises(TypeError, match="set"):
-        adapter.encode({1, 2})
+        state_codec.encode({1, 2})
 
 
 def test_fmu_runs_in_a_fresh_process_without_the_repository(toy_fmus, tmp_path):
@@ -230,7 +230,7 @@ def test_fmu_runs_in_a_fresh_process_without_the_repository(toy_fmus, tmp_path):
 def copy_sources(dest):
     """The bundled sources, laid out as in the repository under dest."""
     for rel, path in build.bundle_sources().items():
-        target = dest / ("fmus" if rel in ("adapter.py", "description.py") else "") / rel
+        target = dest / ("" if rel.startswith("components/") else "fmus") / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(path.read_bytes())
     return dest
