@@ -1,4 +1,9 @@
-"""The project's error type: every bad input ends here, naming what was wrong."""
+"""The project's error base: every bad input ends here, naming what was wrong.
+
+It lives in the lowest layer so that components, fmus and orchestrator derive their errors from the
+one class (the command line reports a QuadloadError in one line, without a traceback). Most also
+derive from the builtin they refine (ValueError, RuntimeError, ...), for callers that expect that.
+"""
 
 
 class QuadloadError(Exception):

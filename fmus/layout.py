@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field
 
 from components import interface
+from components.errors import QuadloadError
 from components.interface import Interface, Variable
 
 C_TYPES = {"Real": "double", "Integer": "int", "Boolean": "int", "String": "char"}
@@ -26,7 +27,7 @@ if inline int long register restrict return short signed sizeof static struct sw
 void volatile while""".split())
 
 
-class LayoutError(ValueError):
+class LayoutError(QuadloadError, ValueError):
     """An interface whose names cannot be laid out as C fields."""
 
 
