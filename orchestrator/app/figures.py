@@ -30,6 +30,20 @@ def _count(columns, template):
     return n
 
 
+def _stacked(plt, t, top, bottom, ncol=1):
+    """One panel of series over time, and a second below it if `bottom`: each (series, labels, y label)."""
+    panels = [top, bottom] if bottom else [top]
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(7, 5), squeeze=False)
+    for ax, (series, labels, ylabel) in zip(axes[:, 0], panels):
+        for s, label in zip(series, labels):
+            ax.plot(t, s, lw=1, label=label)
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=7, ncol=ncol)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    return fig
+
+
 def paper_figures(results: Path, claim=None, on_warning=None) -> list[Path]:
     """The figures written (each whole, through a temporary name); claim(name), if given, hears of
     each before it is written."""
@@ -82,36 +96,15 @@ def paper_figures(results: Path, claim=None, on_warning=None) -> list[Path]:
         save(fig, "trajectory3d.png")
     ex, eR = _all(columns, data, "ctrl.ctrl.e_x[{}]", 3), _all(columns, data, "ctrl.ctrl.e_R[{}]", 3)
     if ex:
-        fig, axes = plt.subplots(2 if eR else 1, 1, sharex=True, figsize=(7, 5), squeeze=False)
-        for k in range(3):
-            axes[0, 0].plot(t, ex[k], lw=1, label=f"e_x {AXES[k]}")
-            if eR:
-                axes[1, 0].plot(t, eR[k], lw=1, label=f"e_R {k + 1}")
-        axes[0, 0].set_ylabel("position error [m]")
-        if eR:
-            axes[1, 0].set_ylabel("attitude error [1]")
-        for ax in axes[:, 0]:
-            ax.legend(fontsize=7)
-            ax.grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("time [s]")
-        save(fig, "errors.png")
+        save(_stacked(plt, t, (ex, [f"e_x {a}" for a in AXES], "position error [m]"),
+                      eR and (eR, [f"e_R {k}" for k in (1, 2, 3)], "attitude error [1]")), "errors.png")
     n = _count(columns, "plant.cable[{}].tension")
     if n:
         T = _all(columns, data, "plant.cable[{}].tension", n)
         lengths = _all(columns, data, "plant.cable[{}].l", n)
-        fig, axes = plt.subplots(2 if lengths else 1, 1, sharex=True, figsize=(7, 5), squeeze=False)
-        for j in range(n):
-            axes[0, 0].plot(t, T[j], lw=1, label=f"cable {j + 1}")
-            if lengths:
-                axes[1, 0].plot(t, lengths[j], lw=1, label=f"cable {j + 1}")
-        axes[0, 0].set_ylabel("tension [N]")
-        if lengths:
-            axes[1, 0].set_ylabel("length [m]")
-        for ax in axes[:, 0]:
-            ax.legend(fontsize=7, ncol=n)
-            ax.grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("time [s]")
-        save(fig, "cables.png")
+        cables = [f"cable {j + 1}" for j in range(n)]
+        save(_stacked(plt, t, (T, cables, "tension [N]"), lengths and (lengths, cables, "length [m]"), ncol=n),
+             "cables.png")
     n = _count(columns, "plant.quad[{}].f")
     if n:
         fig, ax = plt.subplots(figsize=(7, 3))
