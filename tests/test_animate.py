@@ -17,6 +17,9 @@ from orchestrator.scene import read_scene
 from orchestrator_fixtures import SCENARIOS
 from report_fixtures import PAPER_SECONDS, cli, paper_animation, paper_run  # noqa: F401
 
+# the paper run, its animation and its report are made once per worker: these modules share a worker
+pytestmark = pytest.mark.xdist_group("paper_run")
+
 WHITE = np.array([255, 255, 255])
 GIF_TOLERANCE = 12   # per channel: a frame's 256 colours are chosen per frame (Pillow's median cut)
 

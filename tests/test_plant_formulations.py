@@ -1,18 +1,22 @@
 """The two elastic formulations agree; stiff cables stay stable and accurate; eps -> 0 approaches the reduced model.
 
 The Cartesian formulation runs as numpy (CartesianIntegrator) and as the Plant's C model
-(tests/native_oracle.py); the eps sweep, long, as the C model only."""
+(tests/native_oracle.py), against scipy's DOP853 on the coordinates formulation: the C model over 2 s, the
+numpy implementations over 0.1 s (2 s with -m slow; tests/test_plant_native.py holds the C model to
+numpy's Cartesian one at rounding); the eps sweep, long, as the C model only."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from components.manifold import orthonormality_error
+from components.manifold import orthonormality_error, tangent_part
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.cartesian import CartesianIntegrator
+from components.plant.coordinates import _FIELDS as COORD_FIELDS  # the ODE itself, for scipy's integrator
+from components.plant.coordinates import _derivative as coordinates_derivative
 from components.plant.coordinates import CoordinateIntegrator, prop1_accelerations, reduced_accelerations
 from components.plant.params import PlantParams, cable_from_eps
-from components.plant.state import Inputs, to_bodies, to_coords
+from components.plant.state import CoordState, Inputs, to_bodies, to_coords
 from components.interface import vec
 from native_oracle import NativePlant, plant_fmu, published_bodies
 from plant_cases import excited_state, random_inputs, smooth_inputs
@@ -20,27 +24,77 @@ from plant_cases import excited_state, random_inputs, smooth_inputs
 H = 1e-3
 
 
-def test_formulations_agree_to_1e9_under_random_inputs(open_fmu):
-    """Both implementations of the Cartesian formulation against the coordinates one."""
-    p = PlantParams.paper(k=1e3, c=5.0)
+# The coordinates formulation's ODE (coordinates._derivative, in the embedding space, where it keeps
+# R on SO(3), q on S^2 and omega tangent by itself) integrated by scipy's DOP853 at rtol = atol = 1e-12:
+# measured against rtol 1e-13 and against this module's RK4 at 1e-4 s it is within 5e-12 after 2 s,
+# 200x inside the 1e-9 bound, so any deviation beyond it is the implementation's.
+FORMULATION_P = dict(k=1e3, c=5.0)
+INPUT_HOLD = 1e-2            # inputs change every 10 ms
+SHORT_WINDOW = 10            # intervals (0.1 s): the numpy implementations by default, the full 2 s with -m slow
+FULL = 200                   # intervals: 2 s
+
+
+def _flat(s: CoordState) -> np.ndarray:
+    return np.concatenate([np.ravel(getattr(s, f)) for f in COORD_FIELDS])
+
+
+def _unflat(y: np.ndarray, like: CoordState) -> CoordState:
+    parts, i = [], 0
+    for f in COORD_FIELDS:
+        shape = np.shape(getattr(like, f))
+        n = int(np.prod(shape))
+        parts.append(y[i:i + n].reshape(shape))
+        i += n
+    return CoordState(*parts)
+
+
+@pytest.fixture(scope="module")
+def formulation_case():
+    """(p, s0, the inputs of each interval, the oracle's state after each interval (index 0: s0))."""
+    from scipy.integrate import solve_ivp
+    p = PlantParams.paper(**FORMULATION_P)
     s0 = excited_state(p, seed=2)
-    carts = [CartesianIntegrator(p, order=4, max_step=1e-4), NativePlant(open_fmu, p, order=4, max_step=1e-4)]
-    coord = CoordinateIntegrator(p, reduced=False, max_step=1e-4)
-    for cart in carts:
-        cart.load(to_bodies(p, s0))
-    coord.load(s0)
+    s0.omega = tangent_part(s0.q, s0.omega)
     rng = np.random.default_rng(7)
-    for _ in range(200):                  # 2 s, inputs changing every 10 ms
-        u = random_inputs(p, rng)
-        for cart in carts:
-            cart.step(u, 1e-2)
-        coord.step(u, 1e-2)
-    b = to_bodies(p, coord.state())
-    for cart in carts:
-        a = cart.bodies()
-        for name in ("x_L", "v_L", "R_L", "Omega_L", "x_Q", "v_Q", "R_Q", "Omega_Q"):
-            x, y = getattr(a, name), getattr(b, name)
-            assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, np.max(np.abs(y))), (type(cart).__name__, name)
+    inputs = [random_inputs(p, rng) for _ in range(FULL)]
+    y, states = _flat(s0), [s0]
+    for i, u in enumerate(inputs):
+        r = solve_ivp(lambda t, z: _flat(coordinates_derivative(p, _unflat(z, s0), u, False)[0]),
+                      (i * INPUT_HOLD, (i + 1) * INPUT_HOLD), y, method="DOP853", rtol=1e-12, atol=1e-12)
+        assert r.success, r.message
+        y = r.y[:, -1]
+        states.append(_unflat(y, s0))
+    return p, s0, inputs, states
+
+
+IMPLEMENTATIONS = [
+    pytest.param("native", FULL, id="native-2s"),
+    pytest.param("numpy", SHORT_WINDOW, id="numpy-0.1s"),
+    pytest.param("coordinates", SHORT_WINDOW, id="coordinates-0.1s"),
+    pytest.param("numpy", FULL, id="numpy-2s", marks=pytest.mark.slow),
+    pytest.param("coordinates", FULL, id="coordinates-2s", marks=pytest.mark.slow),
+]
+
+
+@pytest.mark.parametrize("kind, intervals", IMPLEMENTATIONS)
+def test_formulations_agree_to_1e9_under_random_inputs(open_fmu, formulation_case, kind, intervals):
+    """Both implementations of the Cartesian formulation (RK4 composition, 1e-4 s sub-steps) and the
+    coordinates one's RK4 (1e-4 s) against the coordinates ODE integrated by DOP853."""
+    p, s0, inputs, states = formulation_case
+    if kind == "coordinates":
+        it = CoordinateIntegrator(p, reduced=False, max_step=1e-4)
+        it.load(s0)
+    else:
+        it = CartesianIntegrator(p, order=4, max_step=1e-4) if kind == "numpy" else \
+            NativePlant(open_fmu, p, order=4, max_step=1e-4)
+        it.load(to_bodies(p, s0))
+    for u in inputs[:intervals]:
+        it.step(u, INPUT_HOLD)
+    a = to_bodies(p, it.state()) if kind == "coordinates" else it.bodies()
+    b = to_bodies(p, states[intervals])
+    for name in ("x_L", "v_L", "R_L", "Omega_L", "x_Q", "v_Q", "R_Q", "Omega_Q"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, np.max(np.abs(y))), (kind, name)
 
 
 def test_prop1_and_reduced_accelerations_agree_when_cables_are_rigid_in_motion():

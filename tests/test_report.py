@@ -5,10 +5,15 @@ import base64
 import json
 import re
 
+import pytest
+
 from components.control import paper_gains
 from orchestrator.report import FIGURES
 from orchestrator_fixtures import SCENARIOS
 from report_fixtures import cli, paper_animation, paper_report, paper_run  # noqa: F401
+
+# the paper run, its animation and its report are made once per worker: these modules share a worker
+pytestmark = pytest.mark.xdist_group("paper_run")
 
 FIGURE = re.compile(r'<figure id="([^"]+)"><img src="data:(image/(?:png|gif));base64,([A-Za-z0-9+/=]+)"')
 PAPER_MSE = (0.036, 0.051, 0.086)

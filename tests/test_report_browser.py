@@ -12,6 +12,9 @@ from PIL import Image
 from browser import BrowserError, chromium, open_page
 from report_fixtures import paper_animation, paper_report, paper_run  # noqa: F401
 
+# the paper run, its animation and its report are made once per worker: these modules share a worker
+pytestmark = pytest.mark.xdist_group("paper_run")
+
 FIGURE_IDS = ("tracking", "trajectory3d", "errors", "cables", "thrusts", "animation")
 INKED = 0.01      # at least this fraction of an image's pixels is not white
 REDRAWN = 8.0     # mean |difference| (of 255) between a figure on screen and its PNG resampled to that size
