@@ -16,7 +16,9 @@ from native_oracle import NativePlant
 from plant_cases import excited_state, smooth_inputs
 
 H = 1e-3
-KERNELS = ("numpy", "native")   # the reference and the C model
+# the reference and the C model; tests/test_plant_native.py holds them to rounding at orders 2 and 4,
+# so the reference's own runs of the convergence test are slow
+KERNELS = (pytest.param("numpy", marks=pytest.mark.slow), "native")
 
 
 @pytest.fixture

@@ -22,6 +22,7 @@ import copy
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,28 +204,79 @@ def flat_bodies(it) -> np.ndarray:
     return np.concatenate([np.ravel(x) for x in (b.x_L, b.v_L, b.R_L, b.Omega_L, b.x_Q, b.v_Q, b.R_Q, b.Omega_Q)])
 
 
+# The reference's runs of the undamped slack case, as tests/golden/regenerate.py wrote them: the C model
+# runs by default against them; test_numpy_reproduces_the_undamped_slack_golden_runs (slow) runs the
+# reference again and holds the C model and the file to it.
+UNDAMPED_GOLDEN = Path(__file__).parent / "golden" / "undamped_slack.json"
+UNDAMPED_SEEDS = (0, 5)
+UNDAMPED_STEPS = 300
+
+
+def undamped_case(seed):
+    """(p, start bodies, the inputs of each step) of the undamped stiff slack case from `seed`."""
+    k, _ = cable(0.001)
+    p = PlantParams.paper(k=k, c=0.0, tension_only=True)
+    rng = np.random.default_rng(seed)
+    s = to_bodies(p, excited_state(p, seed=seed, stretch=1e-3))
+    return p, s, [random_inputs(p, rng) for _ in range(UNDAMPED_STEPS)]
+
+
+def undamped_runs(seed, *extra):
+    """flat_bodies after the case's steps of the reference, of the reference started with every
+    component moved by 4 ulp, and of each integrator made by `extra` (callables of p)."""
+    p, s, inputs = undamped_case(seed)
+    its = [CartesianIntegrator(p), CartesianIntegrator(p), *(make_it(p) for make_it in extra)]
+    for it in its:
+        it.load(s)
+    its[1].state *= 1 + 4 * EPS * np.random.default_rng(99 + seed).choice([-1.0, 1.0], its[1].state.size)
+    for u in inputs:
+        for it in its:
+            it.step(u, H)
+    return [flat_bodies(it) for it in its]
+
+
+def native_undamped_run(open_fmu, seed):
+    p, s, inputs = undamped_case(seed)
+    nat = NativePlant(open_fmu, p)
+    nat.load(s)
+    for u in inputs:
+        nat.step(u, H)
+    return flat_bodies(nat)
+
+
+def golden_undamped() -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    runs = json.loads(UNDAMPED_GOLDEN.read_text())
+    return {int(seed): (np.array(r["reference"]), np.array(r["moved"])) for seed, r in runs.items()}
+
+
+def assert_within_rounding_sensitivity(seed, ref, moved, nat):
+    d_self, d_nat = np.abs(moved - ref).max(), np.abs(nat - ref).max()
+    assert d_self > 1e-8                    # chaos indeed: 4 ulp have grown by > 1e7
+    assert d_nat <= 10 * d_self, (seed, d_nat, d_self)
+    return d_self
+
+
 def test_undamped_slack_cables_diverge_no_faster_than_rounding_does(open_fmu):
     """Undamped stiff slack cables (eps = 0.001, c = 0) snap taut and amplify any rounding
     exponentially. The C model is held to the reference's own sensitivity: the numpy run from the
     start state with every component moved by 4 ulp. Measured over seeds 0-5, 300 steps:
-    |native - numpy| / |numpy' - numpy| <= 2.4 (0.6 s; the gap reaches 1e-2 m by then)."""
-    k, _ = cable(0.001)
-    p = PlantParams.paper(k=k, c=0.0, tension_only=True)
-    for seed in (0, 5):
-        s = to_bodies(p, excited_state(p, seed=seed, stretch=1e-3))
-        ref, moved, nat = CartesianIntegrator(p), CartesianIntegrator(p), NativePlant(open_fmu, p)
-        for it in (ref, moved, nat):
-            it.load(s)
-        moved.state *= 1 + 4 * EPS * np.random.default_rng(99 + seed).choice([-1.0, 1.0], moved.state.size)
-        rng = np.random.default_rng(seed)
-        for _ in range(300):
-            u = random_inputs(p, rng)
-            for it in (ref, moved, nat):
-                it.step(u, H)
-        r = flat_bodies(ref)
-        d_self, d_nat = np.abs(flat_bodies(moved) - r).max(), np.abs(flat_bodies(nat) - r).max()
-        assert d_self > 1e-8                    # chaos indeed: 4 ulp have grown by > 1e7
-        assert d_nat <= 10 * d_self, (seed, d_nat, d_self)
+    |native - numpy| / |numpy' - numpy| <= 2.4 (0.6 s; the gap reaches 1e-2 m by then).
+    The reference's two runs are the golden file's."""
+    golden = golden_undamped()
+    assert sorted(golden) == list(UNDAMPED_SEEDS)
+    for seed, (ref, moved) in golden.items():
+        assert_within_rounding_sensitivity(seed, ref, moved, native_undamped_run(open_fmu, seed))
+
+
+@pytest.mark.slow
+def test_numpy_reproduces_the_undamped_slack_golden_runs(open_fmu):
+    """The reference run now, and the C model held to it as above; the golden reference is one more
+    realisation of the same rounding, so it is held to the live run by the same bound (it is the
+    live run, bit for bit, where numpy rounds as where the file was written)."""
+    for seed, (golden_ref, _) in golden_undamped().items():
+        ref, moved, nat = undamped_runs(seed, lambda p: NativePlant(open_fmu, p))
+        d_self = assert_within_rounding_sensitivity(seed, ref, moved, nat)
+        assert np.abs(golden_ref - ref).max() <= 10 * d_self, seed
 
 
 @pytest.mark.parametrize("order", [2, 4])

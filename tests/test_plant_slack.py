@@ -11,7 +11,9 @@ from components.plant.state import Inputs, cable_kinematics, to_bodies
 from native_oracle import NativePlant
 from plant_cases import excited_state
 
-KERNELS = ("numpy", "native")   # the reference and the C model (tests/test_plant_native.py holds them to rounding)
+# the reference and the C model; tests/test_plant_native.py holds them to rounding on tension-only
+# cables (with and without dampers, slack included), so the reference's own 1000-step runs are slow
+KERNELS = (pytest.param("numpy", marks=pytest.mark.slow), "native")
 
 
 @pytest.fixture
