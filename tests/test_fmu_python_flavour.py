@@ -23,6 +23,9 @@ from fmus.registry import FMUS
 from orchestrator.run import run_scenario
 from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401  (fixture)
 
+# one worker runs all its tests, so its module fixtures are made once
+pytestmark = pytest.mark.xdist_group("test_fmu_python_flavour")
+
 # a short paper run: 250 steps of 2 ms, every step recorded
 PAPER = ("paper_nominal", ["stop_time=0.5", "record.interval=0.002"])
 PAPER_MODELS = ("Reference", "Plant", "LoadController", "AttitudeController")

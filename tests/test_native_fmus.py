@@ -22,6 +22,9 @@ from fmus.native_build import library_suffix, platform_folder
 from fmus.registry import FMUS
 from orchestrator_fixtures import registered_fmus  # noqa: F401  (fixture)
 
+# one worker runs all its tests, so its module fixtures are made once
+pytestmark = pytest.mark.xdist_group("test_native_fmus")
+
 NAMES = tuple(FMUS)
 REFUSED = ('a native FMU computes with its compiled C model only; for kernel = "numpy" build the python flavour '
            "(python -m fmus.build --flavour python)")

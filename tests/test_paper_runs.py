@@ -14,6 +14,9 @@ from fmpy.util import read_csv
 from orchestrator.run import run_scenario
 from orchestrator_fixtures import SCENARIOS, registered_fmus  # noqa: F401
 
+# one worker runs all its tests, so its module fixtures are made once
+pytestmark = pytest.mark.xdist_group("test_paper_runs")
+
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory, registered_fmus):

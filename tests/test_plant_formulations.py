@@ -21,6 +21,9 @@ from components.interface import vec
 from native_oracle import NativePlant, plant_fmu, published_bodies
 from plant_cases import excited_state, random_inputs, smooth_inputs
 
+# one worker runs all its tests, so its module fixtures are made once
+pytestmark = pytest.mark.xdist_group("test_plant_formulations")
+
 H = 1e-3
 
 

@@ -10,6 +10,9 @@ from orchestrator.study import fmt, slope
 from orchestrator.study_report import study
 from orchestrator_fixtures import SCENARIOS, quadload, registered_fmus  # noqa: F401 (fixtures)
 
+# one worker runs all its tests, so its module fixtures are made once
+pytestmark = pytest.mark.xdist_group("test_study_report")
+
 SWEEPS = ["sweep_cable_eps", "sweep_attitude_eps", "sweep_rates", "sweep_coupling", "sweep_disturbance",
           "sweep_quadrotors"]
 
