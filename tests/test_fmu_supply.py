@@ -133,7 +133,7 @@ def test_the_installed_package_carries_every_c_source_a_build_reads(tmp_path):
 def test_a_fresh_clone_installed_with_pip_runs_the_paper_case(tmp_path):
     """git clone, a new venv, `pip install .`, then `quadload run scenarios/paper_nominal.toml` in the
     clone, with an empty build cache: the FMUs come from the installed package's C sources. Slow
-    (71 s measured, most of it pip installing numpy, matplotlib and FMPy from wheels)."""
+    (about 30 s measured, most of it pip installing numpy, matplotlib and FMPy from wheels)."""
     clone, venv = tmp_path / "clone", tmp_path / "venv"
     subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=120)
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
