@@ -52,11 +52,14 @@ def published(inst, block, t0: float, times) -> tuple[np.ndarray, np.ndarray]:
     return np.array(got), np.array(ref)
 
 
-def test_native_matches_numpy_on_random_trajectories(native):
-    """300 seeded trajectories, each at t <= 0, at and just before the end of the ramp, 1000 s, and 100
-    random times up to 10 s after the ramp; a refused trajectory raises the same error on both."""
+@pytest.mark.parametrize("seeds", [range(100), pytest.param(range(100, 300), marks=pytest.mark.slow)],
+                         ids=["seeds 0-99", "seeds 100-299"])
+def test_native_matches_numpy_on_random_trajectories(native, seeds):
+    """Seeded trajectories, each at t <= 0, at and just before the end of the ramp, 1000 s, and 100
+    random times up to 10 s after the ramp; a refused trajectory raises the same error on both.
+    Refused: some, fewer than one in five (the seeds draw a bad parameter about one time in ten)."""
     worst, refused = 0.0, 0
-    for seed in range(300):
+    for seed in seeds:
         rng = np.random.default_rng(seed)
         params = random_trajectory(rng)
         T = params["ramp_time"]
@@ -74,7 +77,7 @@ def test_native_matches_numpy_on_random_trajectories(native):
         d = np.max(np.abs(got - ref), axis=(0, 2)) / scales(params, ref) / U
         worst = max(worst, float(np.max(d)))
         inst.fmu.terminate()
-    assert 0 < refused < 60
+    assert 0 < refused < len(seeds) / 5
     assert worst <= TOL, worst
 
 
