@@ -47,6 +47,22 @@ static inline void m3t_mul(const double *A, const double *B, double *out) {
             out[3 * i + k] = A[i] * B[k] + A[3 + i] * B[3 + k] + A[6 + i] * B[6 + k];
 }
 
+/* max |R^T R - I| (components/manifold.py orthonormality_error) */
+static inline double m3_orthonormality_error(const double *R) {
+    double G[9], err = 0.0;
+    m3t_mul(R, R, G);
+    for (int i = 0; i < 9; i++) {
+        double e = fabs(G[i] - (i % 4 == 0 ? 1.0 : 0.0));
+        if (e > err) err = e;
+    }
+    return err;
+}
+
+/* det M by the first row's cofactors */
+static inline double m3_det(const double *M) {
+    return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+}
+
 /* out = hat(w), the matrix of w x . */
 static inline void m3_hat(const double *w, double *out) {
     out[0] = 0.0;   out[1] = -w[2]; out[2] = w[1];

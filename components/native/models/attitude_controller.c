@@ -120,21 +120,10 @@ static double numpy_det(const double *R) {
     return sign * exp(logdet);
 }
 
-/* manifold.py orthonormality_error: max |R^T R - I| */
-static double orthonormality_error(const double *R) {
-    double err = 0.0;
-    for (int i = 0; i < 3; i++)
-        for (int k = 0; k < 3; k++) {
-            double g = R[i] * R[k] + R[3 + i] * R[3 + k] + R[6 + i] * R[6 + k];
-            err = fmax(err, fabs(g - (i == k)));
-        }
-    return err;
-}
-
 /* AttitudeController.attitude_not_yet_valid's problem: manifold_problem("quad.R", R, "R") and the
    time, or NULL if R is a rotation */
 static const char *rotation_problem(const double *R, double t, char *text, size_t size) {
-    double err = orthonormality_error(R), det = numpy_det(R);
+    double err = m3_orthonormality_error(R), det = numpy_det(R);
     if (err <= ATT_MANIFOLD_TOL && det > 0) return NULL;
     char a[QL_REPR_MAX], b[QL_REPR_MAX], c[QL_REPR_MAX];
     snprintf(text, size, "quad.R is not a rotation (max |R^T R - I| = %s, det = %s) (t = %s s)", ql_g(err, 3, a),

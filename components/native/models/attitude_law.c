@@ -13,20 +13,10 @@ void attitude_init(AttitudeState *s) {
     s->before = s->mem = initial;
 }
 
-static double det3(const double *M) {
-    return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6])
-         + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 
 /* manifold_problem(..., "R") is None: max |R^T R - I| <= tol and det R > 0 */
 static int is_rotation(const double *R, double tol) {
-    double G[9], err = 0.0;
-    m3t_mul(R, R, G);
-    for (int i = 0; i < 9; i++) {
-        double e = fabs(G[i] - (i % 4 == 0 ? 1.0 : 0.0));
-        if (e > err) err = e;
-    }
-    return err <= tol && det3(R) > 0.0;
+    return m3_orthonormality_error(R) <= tol && m3_det(R) > 0.0;
 }
 
 /* log_so3: the rotation vector of R (|angle| < pi) */

@@ -308,18 +308,8 @@ static int law(const LoadParams *p, const LoadMeasured *s, const RefSignals *d, 
 }
 
 /* -- input checks (LoadController.inputs and input_problem) ------------------------------------------ */
-static double det3(const double *M) {
-    return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
-
 static int clearly_rotation(const double *R, double tol) {
-    double G[9], err = 0.0;
-    m3t_mul(R, R, G);
-    for (int e = 0; e < 9; e++) {
-        double d = fabs(G[e] - (e % 4 == 0 ? 1.0 : 0.0));
-        if (d > err) err = d;
-    }
-    return err <= tol - MARGIN && det3(R) > 0.0;
+    return m3_orthonormality_error(R) <= tol - MARGIN && m3_det(R) > 0.0;
 }
 
 

@@ -190,20 +190,9 @@ static int check_stability(const Model *m, QlProblemFn problem, void *ctx, const
 
 /* -- the initial state (block.py initial_state, state.py CoordState.validate) ---------------------- */
 
-static double orthonormality_error(const double R[][3]) {
-    double err = 0.0;
-    for (int a = 0; a < 3; a++)
-        for (int b = 0; b < 3; b++) {
-            double s = R[0][a] * R[0][b] + R[1][a] * R[1][b] + R[2][a] * R[2][b];
-            err = fmax(err, fabs(s - (a == b)));
-        }
-    return err;
-}
+static double orthonormality_error(const double R[][3]) { return m3_orthonormality_error(&R[0][0]); }
 
-static double det3(const double R[][3]) {
-    return R[0][0] * (R[1][1] * R[2][2] - R[1][2] * R[2][1]) - R[0][1] * (R[1][0] * R[2][2] - R[1][2] * R[2][0])
-         + R[0][2] * (R[1][0] * R[2][1] - R[1][1] * R[2][0]);
-}
+static double det3(const double R[][3]) { return m3_det(&R[0][0]); }
 
 static int check_rotation(QlProblemFn problem, void *ctx, const char *name, const double R[][3]) {
     for (int i = 0; i < 9; i++)

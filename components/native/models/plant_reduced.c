@@ -28,14 +28,6 @@
 
 /* -- small matrix helpers ------------------------------------------------------------------------ */
 
-/* max |R^T R - I| (manifold.orthonormality_error) */
-static double orthonormality_error(const double *R) {
-    double RtR[9], err = 0.0;
-    m3t_mul(R, R, RtR);
-    for (int i = 0; i < 9; i++) err = fmax(err, fabs(RtR[i] - (i % 4 == 0)));
-    return err;
-}
-
 /* The rows of cof(X) = det(X) X^-T, and det(X) */
 static double cofactors(const double *X, double *C) {
     v3_cross(X + 3, X + 6, C);
@@ -124,7 +116,7 @@ static int integrator_problems(const Model *m, QlProblemFn problem, void *ctx) {
 
 static int rotation_problem(QlProblemFn problem, void *ctx, const char *name, const double R[][3]) {
     double C[9];
-    if (orthonormality_error(&R[0][0]) <= ORTHO_TOL && cofactors(&R[0][0], C) > 0) return 0;
+    if (m3_orthonormality_error(&R[0][0]) <= ORTHO_TOL && cofactors(&R[0][0], C) > 0) return 0;
     char text[128], tol[QL_REPR_MAX];
     snprintf(text, sizeof text, "must be a rotation matrix (R^T R = I to %s, det = +1)", ql_repr(ORTHO_TOL, tol));
     problem(ctx, name, text);
@@ -565,10 +557,10 @@ static void outputs(const ReducedParams *p, const ReducedCoords *s, const Drive 
 
 static QlStatus check_manifold(Model *m, const ReducedCoords *s, double t) {
     char name[32] = "load.R", b[3][QL_REPR_MAX];
-    double worst = orthonormality_error(s->R_L);
+    double worst = m3_orthonormality_error(s->R_L);
     for (int j = 0; j < N; j++) {
         const double *q = s->q[j];
-        double rot = orthonormality_error(s->R_Q[j]), unit = fabs(sqrt(v3_dot(q, q)) - 1.0);
+        double rot = m3_orthonormality_error(s->R_Q[j]), unit = fabs(sqrt(v3_dot(q, q)) - 1.0);
         if (rot > worst) {
             worst = rot;
             snprintf(name, sizeof name, "quad[%d].R", j + 1);
