@@ -14,7 +14,7 @@ from pathlib import Path
 TESTS = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(TESTS.parent), str(TESTS)]  # this checkout's packages and the tests' modules
 
-from test_plant_native import UNDAMPED_GOLDEN, UNDAMPED_SEEDS, undamped_runs  # noqa: E402
+from support.undamped import UNDAMPED_GOLDEN, UNDAMPED_SEEDS, undamped_runs
 
 
 def undamped_slack() -> None:

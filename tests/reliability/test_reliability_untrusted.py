@@ -1,0 +1,141 @@
+"""Untrusted files: a scenario is data only (no eval, exec or pickle anywhere in the sources that
+read it), and an FMU archive whose entries would land outside its extraction folder (zip slip) or
+that holds a symbolic link is refused, with a clear error, before anything is extracted."""
+from __future__ import annotations
+
+import ast
+import re
+import stat
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from support.build import ROOT
+from orchestrator.archive import ArchiveError, check_archive, safe_extract
+from orchestrator.errors import ScenarioError
+from orchestrator.run import run_scenario
+
+SOURCES = ("orchestrator", "components", "fmus")
+CODE_FROM_DATA = {"eval", "exec", "compile", "__import__"}
+UNSAFE_MODULES = {"pickle", "cPickle", "_pickle", "marshal", "shelve", "dill", "cloudpickle", "joblib", "yaml"}
+
+
+def findings(path: Path) -> list[str]:
+    """Calls that turn data into code or objects, found in the syntax tree (comments do not count)."""
+    tree, out = ast.parse(path.read_text(encoding="utf-8"), str(path)), []
+    for node in ast.walk(tree):
+        where = f"{path.relative_to(ROOT)}:{getattr(node, 'lineno', 0)}"
+        if isinstance(node, ast.Call):
+            f = node.func
+            if isinstance(f, ast.Name) and f.id in CODE_FROM_DATA or \
+                    isinstance(f, ast.Attribute) and f.attr in CODE_FROM_DATA - {"compile"}:  # not re.compile
+                out.append(f"{where}: call of {ast.unparse(f)}()")
+            for kw in node.keywords:
+                if kw.arg == "allow_pickle" and not (isinstance(kw.value, ast.Constant) and kw.value.value is False):
+                    out.append(f"{where}: allow_pickle")
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+            out += [f"{where}: import {n}" for n in names if n.split(".")[0] in UNSAFE_MODULES]
+    return out
+
+
+def test_no_eval_exec_or_pickle_in_the_sources():
+    files = [p for d in SOURCES for p in sorted((ROOT / d).rglob("*.py"))]
+    assert len(files) > 20
+    assert [f for p in files for f in findings(p)] == []
+    # and the same check finds them where they are
+    probe = ROOT / "orchestrator" / "_probe_for_test.py"
+    try:
+        probe.write_text("import pickle\nfrom marshal import loads\nx = eval('1')\nnp.load(f, allow_pickle=True)\n")
+        assert len(findings(probe)) == 4
+    finally:
+        probe.unlink()
+
+
+def test_scenario_values_that_look_like_code_are_only_values(tmp_path, scenario_file):
+    marker = tmp_path / "pwned"
+    code = f"__import__('os').system('touch {marker}')"
+    path = scenario_file(f"""
+        stop_time = "{code}"
+        step = 0.1
+        [instances.x]
+        model = "ToyIntegrator"
+        """)
+    with pytest.raises(ScenarioError, match=r"stop_time: must be a number of seconds, got \"__import__"):
+        run_scenario(path, tmp_path / "out", (), "direct")
+    path = scenario_file(f"""
+        stop_time = 0.2
+        step = 0.1
+        description = "{code}"
+        [instances.x]
+        model = "ToyFaulty"
+        parameters = {{ message = "{code}", fail_time = 0.1 }}
+        """, name="msg")
+    r = run_scenario(path, tmp_path / "out2", (), "direct")
+    assert r.status == "failed" and code in r.error  # carried as text, never run
+    assert not marker.exists()
+
+
+def _evil_copy(src: Path, dst: Path, name: str, symlink: bool = False) -> Path:
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            zout.writestr(item, zin.read(item))
+        info = zipfile.ZipInfo("placeholder")
+        info.filename = name  # as written: ZipInfo would normalise some names
+        if symlink:
+            info.external_attr = (stat.S_IFLNK | 0o777) << 16
+        zout.writestr(info, "/etc/passwd" if symlink else "evil")
+    return dst
+
+
+EVIL = [("../../evil", False), ("resources/../../../evil", False), ("/tmp/quadload_evil_abs", False),
+        ("C:/evil", False), ("resources\\..\\..\\evil", False), ("resources/link", True)]
+
+
+@pytest.mark.parametrize("name, symlink", EVIL, ids=[n for n, _ in EVIL])
+def test_an_fmu_with_an_escaping_entry_is_refused_before_extraction(tmp_path, registered_fmus, scenario_file,
+                                                                    quadload, monkeypatch, name, symlink):
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    fmu = _evil_copy(registered_fmus / "ToyGain.fmu", fmus / "ToyGain.fmu", name, symlink)
+    path = scenario_file("""
+        stop_time = 0.1
+        step = 0.1
+        [instances.gain]
+        model = "ToyGain"
+        inputs = { u = 1.0, enabled = true }
+        """)
+    import orchestrator.backends.fmi as backend
+    folders = []
+    monkeypatch.setattr(backend.tempfile, "mkdtemp", lambda *a, **k: folders.append(a) or str(tmp_path / "x"))
+    rc, _, err = quadload("run", path, "--fmus", fmus, "--out", tmp_path / "out")
+    assert rc == 1
+    problem = "is a symbolic link" if symlink else r"(contains '\.\.'|is an absolute path|contains a backslash)"
+    assert re.fullmatch(rf"quadload: error: {re.escape(str(path))}: instances\.gain\.model: {re.escape(str(fmu))} is "
+                        rf"not a usable FMU: {re.escape(str(fmu))}: entry {re.escape(repr(name))} {problem}.*nothing "
+                        r"was extracted\n", err), err
+    assert folders == []  # no extraction folder was even made
+    assert not any(p.name == "evil" for p in tmp_path.parent.rglob("evil"))
+    assert not Path("/tmp/quadload_evil_abs").exists()
+
+
+def test_safe_extract_refuses_and_writes_nothing(tmp_path, registered_fmus):
+    fmu = _evil_copy(registered_fmus / "ToyGain.fmu", tmp_path / "x.fmu", "a/../../evil")
+    with pytest.raises(ArchiveError, match=r"entry 'a/\.\./\.\./evil' contains '\.\.'"):
+        safe_extract(fmu, tmp_path / "into")
+    assert not (tmp_path / "into").exists() and not (tmp_path / "evil").exists()
+    good = safe_extract(registered_fmus / "ToyGain.fmu", tmp_path / "ok")
+    assert (good / "modelDescription.xml").is_file()
+    assert len(check_archive(registered_fmus / "ToyGain.fmu")) > 3
+
+
+def test_an_archive_too_large_or_not_a_zip_is_refused(tmp_path, monkeypatch, registered_fmus):
+    import orchestrator.archive as archive
+    monkeypatch.setattr(archive, "MAX_TOTAL_BYTES", 1000)
+    with pytest.raises(ArchiveError, match=r"expands to \d+ bytes, more than the 1000 allowed"):
+        check_archive(registered_fmus / "ToyGain.fmu")
+    junk = tmp_path / "junk.fmu"
+    junk.write_bytes(b"not a zip")
+    with pytest.raises(ArchiveError, match=r"not a readable zip archive"):
+        check_archive(junk)

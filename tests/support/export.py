@@ -1,0 +1,113 @@
+"""Shared by tests/test_export_*.py (no tests here): a plant scenario with a slower feedthrough
+instance, our master's Jacobi run and libcosim's run of the export, and how they are compared."""
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.export import export_scenario
+from orchestrator.export.libcosim_run import run as run_libcosim
+from orchestrator.observers import Observer
+from orchestrator.run import run_scenario
+from orchestrator.timebase import to_seconds
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+# plant_hover, its load pulled down by a spring-like gain 5x slower than the plant; the gain's
+# initial output (-2 N) depends on the plant's initial load.x[3] = 1 m, so initialisation counts.
+PLANT_SPRING = """
+    description = "Plant in hover, its load held by a slower spring-like gain"
+    stop_time = 1.0
+    step = 0.001
+    coupling = "jacobi"
+
+    [instances.plant]
+    model = "Plant"
+
+    [instances.plant.parameters]
+    "init.load.x" = [0.0, 0.0, 1.0]
+    "init.cable[*].l" = 1.0004905
+
+    [instances.plant.inputs]
+    "quad[*].f" = 12.31155
+    "quad[*].M[*]" = 0.0
+    "dist.*" = 0.0
+
+    [instances.spring]
+    model = "ToyGain"
+    step = 0.005
+    parameters = { k = -2.0 }
+    inputs = { enabled = true }
+
+    [connections]
+    "spring.u" = "plant.load.x[3]"
+    "plant.dist.F[3]" = "spring.y"
+
+    [record]
+    variables = ["plant.load.x[*]", "plant.load.v[*]", "plant.cable[*].tension", "spring.y", "spring.u",
+                 "plant.dist.F[3]"]
+    interval = 0.002
+"""
+
+
+def write_scenario(folder: Path, text: str, name: str) -> Path:
+    path = folder / f"{name}.toml"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+class Rows(Observer):
+    """Keeps every recorded row in memory, exactly as the CSV would hold it."""
+
+    def start(self, columns, types, start_time, stop_time):
+        self.columns, self.rows = ["time", *columns], []
+
+    def sample(self, time, row):
+        self.rows.append([time, *row])
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        data = np.array(self.rows, dtype=float)
+        return {c: data[:, k] for k, c in enumerate(self.columns)}
+
+
+def ours(path, sets, fmus: Path, out: Path, coupling: str | None = "jacobi") -> dict[str, np.ndarray]:
+    """Our master on the scenario, coupling Jacobi (libcosim's fixed-step rule) unless told
+    otherwise (None: the scenario's own)."""
+    rows = Rows()
+    r = run_scenario(path, out, [*sets, *([f"coupling={coupling}"] if coupling else [])], "fmu", fmus, observers=[rows])
+    assert r.status == "ok", r.error
+    return rows.arrays()
+
+
+def export_and_ours(path, sets, fmus: Path, tmp: Path):
+    """(Export of the scenario, our Jacobi run of it)."""
+    return export_scenario(path, tmp / "export", sets, fmus), ours(path, sets, fmus, tmp / "ours")
+
+
+def theirs(config: Path, structure) -> dict[str, np.ndarray]:
+    """libcosim on an exported OspSystemStructure.xml or .ssp, sampled like our recorder."""
+    sc = structure.scenario
+    names = [f"{i}.{v}" for i, v in structure.record]
+    return run_libcosim(config, names, to_seconds(sc.stop), to_seconds(sc.record_interval), to_seconds(sc.start))
+
+
+def differences(a: dict, b: dict, structure) -> dict[str, float]:
+    """Max |a - b| per recorded variable. Inputs are compared from the first step on: at t0 our
+    recorder shows the values an instance was initialised with, and an instance initialised before
+    its sources (the plant) starts on their start values in ours but, after libcosim's
+    initialisation iterations, on the sources' initial outputs there (docs/export.md)."""
+    assert np.array_equal(a["time"], b["time"]), "different sample times"
+    out = {}
+    for inst, var in structure.record:
+        name = f"{inst}.{var}"
+        first = 1 if structure.instance(inst).model[var].causality == "input" else 0
+        out[name] = float(np.max(np.abs(a[name][first:] - b[name][first:])))
+    return out
+
+
+def report(label: str, diffs: dict[str, float]) -> float:
+    worst = max(diffs, key=diffs.get)
+    print(f"\n{label}: max |libcosim - ours| = {diffs[worst]:.3g} ({worst}), over {len(diffs)} variables")
+    return diffs[worst]
