@@ -1,7 +1,7 @@
 /* The master's base steps (orchestrator/algorithm.py) in C, for FMI 2.0 instances whose exchanged
    and recorded values are all Real: the same schedule, gathers, extrapolation, finiteness guard and
    record rows, operation by operation, so a run gives the same bytes either way
-   (tests/test_stepper.py). What Python does per step costs several times what the models' own
+   (tests/orchestrator/test_stepper.py). What Python does per step costs several times what the models' own
    steps cost; here the per-step work is index loops over buffers planned once (stepper.py).
 
    The plan's layout is declared here and mirrored by stepper.py's ctypes Structures.

@@ -3,7 +3,7 @@
 Taken when the coupling scheme is one it runs, every instance is an FMU instance (backends/fmi.py, which gives the C functions and the
 component), every value exchanged or recorded is Real and no manipulator acts; otherwise the
 master steps in Python (algorithm.py), which stays the reference: both give the same bytes
-(tests/test_stepper.py). The master's state moves into the plan's buffers when stepping starts
+(tests/orchestrator/test_stepper.py). The master's state moves into the plan's buffers when stepping starts
 and back when it ends, so the two can take turns within one run.
 
 The structures below mirror stepper.c's field by field.

@@ -34,6 +34,9 @@ def controller_fmus(fmu_dir) -> dict[str, Path]:
 
 @pytest.fixture(scope="session")
 def registered_fmus(fmu_dir, toy_fmus, plant_fmus) -> Path:
+    """A folder with every FMU the registry knows, built once: the toy and plant ones by the fixtures
+    above, any other registered since by the same build, so the paper scenarios are tested from the day
+    their FMUs are registered."""
     missing = [n for n in FMUS if not (fmu_dir / f"{n}.fmu").is_file()]
     if missing:
         build_fmus(fmu_dir, missing)
@@ -71,15 +74,6 @@ def scenario_file(tmp_path):
 def open_fmu(tmp_path):
     """open_fmu(path, name="a") -> Instance; all are freed after the test."""
     _open, opened = opener(tmp_path)
-    yield _open
-    for inst in reversed(opened):
-        inst.close()
-
-
-@pytest.fixture(scope="module")
-def open_fmu_module(tmp_path_factory):
-    """open_fmu for module-scoped fixtures: the instances are freed after the module."""
-    _open, opened = opener(tmp_path_factory.mktemp("instances"))
     yield _open
     for inst in reversed(opened):
         inst.close()

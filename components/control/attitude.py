@@ -16,7 +16,7 @@ warning (Block.not_yet_valid). NaN or Inf is always an error.
 This block is the numpy implementation, the reference. Its C twin is the AttitudeController model
 (components/native/models/attitude_controller.c around attitude_law.c: the law, the differentiator,
 the finiteness and rotation checks), which the backends run unless `kernel` = "numpy"; the two
-agree to rounding (tests/test_native_attitude_controller.py).
+agree to rounding (tests/fmus/test_native_attitude_controller.py).
 """
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ share of the weight, zero errors). A warning says so, once (Block.not_yet_valid)
 This block is the numpy implementation, LoadLaw, the reference. Its C twin is the LoadController
 model (components/native/models/load_controller.c around load_law.c, checks included), which the
 backends run unless `kernel` = "numpy"; the two agree to rounding and give the same errors with
-the same messages (tests/test_native_load_controller.py).
+the same messages (tests/fmus/test_native_load_controller.py).
 """
 from __future__ import annotations
 

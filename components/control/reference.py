@@ -26,7 +26,7 @@ offset (ramp_from - path(0)) fades out as 1 - S(t/T), S(x) = 126x^5 - 420x^6 + 5
 This block is the numpy implementation, the reference. Its C twin is the Reference model
 (components/native/models/reference.c around trajectory.c: the same Taylor arithmetic on scalar
 series), which the backends run unless `kernel` = "numpy"; the two agree to rounding
-(tests/test_reference.py, tests/test_native_reference.py).
+(tests/components/test_reference.py, tests/fmus/test_native_reference.py).
 """
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
    components/plant/block.py's publish that read the state (bodies, cable kinematics, energies,
    manifold errors), with the cable law of cable.h. The numpy code is the reference; every formula
    here follows it, operation by operation where that is cheap, so the two differ by rounding only
-   (tests/test_plant_native.py). Types and return values: plant_kernel.h. No static state: reentrant. */
+   (tests/components/test_plant_native.py). Types and return values: plant_kernel.h. No static state: reentrant. */
 #include <math.h>
 #include <string.h>
 

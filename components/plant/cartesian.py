@@ -18,7 +18,7 @@ the Yoshida triple jump of it has order 4.
 
 The cable law (tensions, the implicit kick's spring and damper) is cable.py's. This module is the
 numpy reference of the compiled kernel components/native/plant.c, which the Plant's C model runs
-(tests/test_plant_native.py holds the two to rounding). The state is one float64 buffer, `state`, of
+(tests/components/test_plant_native.py holds the two to rounding). The state is one float64 buffer, `state`, of
 which x_L, v_L, x_Q, v_Q, R and Pi are views.
 """
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Fault injection for the `fmu` backend: chosen FMI calls of chosen instances fail, as if the FMU
-had returned that status, to test what the master does then (tests/test_reliability_faults.py).
+had returned that status, to test what the master does then (tests/reliability/test_reliability_faults.py).
 
     with inject(Fault("fmi2DoStep", "plant", nth=3, status="error")):
         run_scenario(...)

@@ -14,6 +14,7 @@ from PIL import Image
 from components.plant.params import BOX_SIZE, PlantParams, box_inertia
 from orchestrator.app import animate as anim
 from orchestrator.app.scene import read_scene
+
 from support.scenarios import SCENARIOS
 from support.report import PAPER_SECONDS, cli
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from orchestrator.app.figures import paper_figures
 from orchestrator.run import run_scenario
+
 from support.scenarios import SCENARIOS
 
 

@@ -11,6 +11,7 @@ import orchestrator.app.figures
 import orchestrator.app.plot
 from orchestrator.app.plot import PER_PAGE, plot
 from orchestrator.run import run_scenario
+
 from support.scenarios import SCENARIOS
 
 UNIT = re.compile(r"\S \[[^\]]+\]$")      # "<what> [<unit>]"

@@ -9,6 +9,7 @@ import pytest
 
 from components.control import paper_gains
 from orchestrator.app.report import FIGURES
+
 from support.scenarios import SCENARIOS
 from support.report import cli
 

@@ -1,6 +1,6 @@
 """Quadrotor attitude controller (Lee et al. 2010): convergence with J_Q dynamics, thrust-axis
 tracking, the differentiated desired rates, zero thrust, limits, bad parameters, roll-back.
-The block is the numpy reference; tests/test_native_attitude_controller.py holds the C model to it
+The block is the numpy reference; tests/fmus/test_native_attitude_controller.py holds the C model to it
 step by step."""
 from __future__ import annotations
 
@@ -18,6 +18,8 @@ from components.plant.params import DEFAULT_J_Q
 J = DEFAULT_J_Q
 H = 1e-3
 E1 = np.array([1.0, 0.0, 0.0])
+
+
 def controller() -> AttitudeController:
     return AttitudeController()
 

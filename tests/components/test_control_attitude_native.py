@@ -1,5 +1,5 @@
 """The bound that holds the AttitudeController's C model (attitude_law.c; run as the native FMU by
-tests/test_native_attitude_controller.py) to the block, the numpy reference, and the random
+tests/fmus/test_native_attitude_controller.py) to the block, the numpy reference, and the random
 sequences it is held on.
 
 Both run the same formulas in the same order, so they differ by rounding only: numpy's 3x3 products and
@@ -35,6 +35,7 @@ from components.control.attitude import AttitudeController
 from components.interface import vec
 from components.manifold import expm_so3
 from fmus.state_codec import decode, encode
+
 from support.attitude import COND_MAX, HOVER, conditioning, controller, feed, heading, memories, outputs, rotation_angle, run, sequence
 
 
@@ -103,7 +104,7 @@ def test_state_round_trip_through_the_fmu_encoding():
 
 def test_kernel_parameter_is_the_backends_choice():
     """The block is the numpy implementation whatever `kernel` says (the C model refuses a bad one:
-    tests/test_native_attitude_controller.py)."""
+    tests/fmus/test_native_attitude_controller.py)."""
     assert AttitudeController.interface["kernel"].start == "native"
     b = controller("fortran")
     feed(b, HOVER, np.eye(3), np.zeros(3))

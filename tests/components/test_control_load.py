@@ -14,6 +14,7 @@ from components.manifold import E3, cross, expm_so3, hat, normalize
 from components.kernel import kernel_variable
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.params import PlantParams, allocation_matrix
+
 from support.plant_cases import excited_state
 
 P = PlantParams.paper()
@@ -234,7 +235,7 @@ def test_every_input_is_an_output_of_the_plants_or_the_reference_by_name():
 
 def test_block_equals_the_law_and_rolls_back():
     """The block is the law exactly (the C model to 1e-12 of the largest |u_j|:
-    tests/test_native_load_controller.py), and rolls back exactly, on itself or a new block."""
+    tests/fmus/test_native_load_controller.py), and rolls back exactly, on itself or a new block."""
     plant, ref, ctrl = ReducedPlant(), Reference(), LoadController()
     plant.set("init.load.x[3]", 4.5)
     plant.initialize(0.0), ref.initialize(0.0)

@@ -25,6 +25,7 @@ from components.errors import NumericalError
 from components.interface import mat, vec
 from components.manifold import E3, MANIFOLD_TOL, expm_so3, manifold_problem, normalize, orthonormality_error
 from fmus.registry import model_name
+
 from support.native_oracle import NativeBlock
 from support.load_law import RTOL, SCENARIO_GAINS, random_inputs
 
@@ -241,7 +242,7 @@ def test_outputs_that_overflow_are_named_alike(open_fmu):
 
 def test_kernel_parameter_is_the_backends_choice():
     """The block is the numpy implementation whatever `kernel` says (the C model refuses a bad one:
-    tests/test_native_load_controller.py)."""
+    tests/fmus/test_native_load_controller.py)."""
     assert LoadController().interface["kernel"].start == "native"
     c = LoadController()
     c.set("kernel", "fortran")

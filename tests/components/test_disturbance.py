@@ -10,6 +10,7 @@ from components.control.disturbance import Disturbance
 from components.errors import ParameterError
 from components.interface import mat, vec
 from components.plant.block import ElasticPlant
+
 from support.disturbance import BAD_TABLES, HEADER
 
 

@@ -15,6 +15,7 @@ from components.control.paper_gains import CONTINUOUS_MSE, PAPER_MSE, PAPER_STAR
 from components.control.reference import Trajectory
 from components.manifold import E3
 from components.plant.params import PlantParams
+
 from support.build import ROOT
 
 H = 2e-3

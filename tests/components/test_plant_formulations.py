@@ -1,8 +1,8 @@
 """The two elastic formulations agree; stiff cables stay stable and accurate; eps -> 0 approaches the reduced model.
 
 The Cartesian formulation runs as numpy (CartesianIntegrator) and as the Plant's C model
-(tests/native_oracle.py), against scipy's DOP853 on the coordinates formulation: the C model over 2 s, the
-numpy implementations over 0.1 s (2 s with -m slow; tests/test_plant_native.py holds the C model to
+(tests/support/native_oracle.py), against scipy's DOP853 on the coordinates formulation: the C model over 2 s, the
+numpy implementations over 0.1 s (2 s with -m slow; tests/components/test_plant_native.py holds the C model to
 numpy's Cartesian one at rounding); the eps sweep, long, as the C model only."""
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from components.plant.coordinates import CoordinateIntegrator, prop1_acceleratio
 from components.plant.params import PlantParams, cable_from_eps
 from components.plant.state import CoordState, Inputs, to_bodies, to_coords
 from components.interface import vec
+
 from support.native_oracle import NativePlant, plant_fmu, published_bodies
 from support.plant_cases import excited_state, random_inputs, smooth_inputs
 

@@ -1,7 +1,7 @@
 """Energy, momentum and work-energy of the elastic plant in both formulations, and of the reduced model.
 
-The Cartesian formulation's long runs are the C model's (tests/native_oracle.py NativePlant), which
-tests/test_plant_native.py holds to the numpy reference to rounding."""
+The Cartesian formulation's long runs are the C model's (tests/support/native_oracle.py NativePlant), which
+tests/components/test_plant_native.py holds to the numpy reference to rounding."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,11 +12,12 @@ from components.plant.cartesian import CartesianIntegrator
 from components.plant.coordinates import CoordinateIntegrator
 from components.plant.params import PlantParams
 from components.plant.state import Inputs, to_bodies
+
 from support.native_oracle import NativePlant
 from support.plant_cases import excited_state, smooth_inputs
 
 H = 1e-3
-# the reference and the C model; tests/test_plant_native.py holds them to rounding at orders 2 and 4,
+# the reference and the C model; tests/components/test_plant_native.py holds them to rounding at orders 2 and 4,
 # so the reference's own runs of the convergence test are slow
 KERNELS = (pytest.param("numpy", marks=pytest.mark.slow), "native")
 

@@ -30,6 +30,7 @@ from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.cartesian import CartesianIntegrator
 from components.plant.params import PlantParams
 from components.plant.state import Inputs, to_bodies
+
 from support.native_oracle import Fmu, NativePlant, plant_fmu, set_initial_state, set_inputs
 from support.plant_cases import excited_state, random_inputs, smooth_inputs
 from support.plant import C, families, params_of, plant_params, rounding_unit, worst
@@ -199,7 +200,7 @@ def test_integrator_and_c_model_agree_directly_and_native_keeps_momentum(open_fm
     assert np.linalg.norm(mech.angular_momentum(p, b.bodies()) - H0) < 1e-10 * np.linalg.norm(H0)
 
 
-# -- errors of the block (the C model's are the block's strings: tests/test_native_plant.py) -----
+# -- errors of the block (the C model's are the block's strings: tests/fmus/test_native_plant.py) -----
 
 def numpy_block(prm=None):
     return make(ElasticPlant(), prm or {})

@@ -8,10 +8,11 @@ from components.plant import mechanics as mech
 from components.plant.cartesian import CartesianIntegrator
 from components.plant.params import PlantParams
 from components.plant.state import Inputs, cable_kinematics, to_bodies
+
 from support.native_oracle import NativePlant
 from support.plant_cases import excited_state
 
-# the reference and the C model; tests/test_plant_native.py holds them to rounding on tension-only
+# the reference and the C model; tests/components/test_plant_native.py holds them to rounding on tension-only
 # cables (with and without dampers, slack included), so the reference's own 1000-step runs are slow
 KERNELS = (pytest.param("numpy", marks=pytest.mark.slow), "native")
 
@@ -57,7 +58,7 @@ def test_tension_only_damper_never_pushes(integrator, kernel):
 
 
 def test_bilateral_cable_in_compression_warns_with_cable_and_time():
-    """The block's warnings; the C model's are the same strings (tests/test_native_plant.py)."""
+    """The block's warnings; the C model's are the same strings (tests/fmus/test_native_plant.py)."""
     from components.plant.block import ElasticPlant
     b = ElasticPlant()
     b.set("init.load.x[3]", 2.0)
@@ -81,7 +82,7 @@ def test_bilateral_cable_in_compression_warns_with_cable_and_time():
 
 
 def test_rotation_drifting_off_so3_stops_the_run():
-    """The block's stop; the C model's is the same (tests/test_native_plant.py test_manifold_drift_is_the_blocks_error)."""
+    """The block's stop; the C model's is the same (tests/fmus/test_native_plant.py test_manifold_drift_is_the_blocks_error)."""
     from components.errors import NumericalError
     from components.plant.block import ElasticPlant
     b = ElasticPlant()

@@ -1,6 +1,6 @@
 """Reference trajectories: analytic derivatives, attitudes on SO(3), smooth start, bad parameters; the
 tolerance and the random trajectories that hold the C model to Trajectory.evaluate (the numpy
-reference) in tests/test_native_reference.py."""
+reference) in tests/fmus/test_native_reference.py."""
 from __future__ import annotations
 
 import math
@@ -146,7 +146,7 @@ def _outputs(b):
 
 
 def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back():
-    """Trajectory.evaluate exactly (the C model to TOL: tests/test_native_reference.py)."""
+    """Trajectory.evaluate exactly (the C model to TOL: tests/fmus/test_native_reference.py)."""
     b = Reference()
     for k, v in (("trajectory", "circle"), ("ramp_time", 1.0), ("radius", 2.0)):
         b.set(k, v)
@@ -171,7 +171,7 @@ def test_block_publishes_the_trajectory_at_the_end_of_each_step_and_rolls_back()
 
 def test_kernel_parameter_is_the_backends_choice():
     """The block is the numpy implementation whatever `kernel` says (the C model refuses a bad one:
-    tests/test_native_reference.py)."""
+    tests/fmus/test_native_reference.py)."""
     assert Reference.interface["kernel"].start == "native"
     b = Reference()
     b.set("kernel", "fortran")

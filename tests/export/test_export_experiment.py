@@ -8,6 +8,7 @@ from fmpy import read_model_description, simulate_fmu
 from orchestrator.export import export_scenario
 from orchestrator.run import run_scenario
 from orchestrator.timebase import to_seconds
+
 from support.scenarios import SCENARIOS
 
 

@@ -18,8 +18,9 @@ from orchestrator.export import export_scenario
 from orchestrator.export.osp import seconds
 from orchestrator.scenario import load_scenario
 from orchestrator.timebase import to_seconds
-from support.scenarios import scenario_files
-from support.export import PLANT_SPRING, SCENARIOS, write_scenario
+
+from support.export import PLANT_SPRING, write_scenario
+from support.scenarios import LOOP, SCENARIOS, scenario_files
 
 SSD = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
        "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -176,23 +177,11 @@ def test_export_is_reproducible(registered_fmus, tmp_path, plant_spring):
 
 
 def test_export_says_what_libcosim_will_not_do_as_the_scenario_asks(registered_fmus, quadload, tmp_path):
-    path = write_scenario(tmp_path, """
-        stop_time = 1.0
-        step = 0.01
-        extrapolation = "linear"
-        [instances.integrator]
-        model = "ToyIntegrator"
-        [instances.gain]
-        model = "ToyGain"
-        inputs = { enabled = true }
-        [connections]
-        "gain.u" = "integrator.x"
-        "integrator.u" = "gain.y"
-        [[overrides]]
-        variable = "gain.u"
-        value = 0.0
-        start_time = 0.5
-        """, "loop")
+    path = write_scenario(tmp_path, '\n    extrapolation = "linear"' + LOOP + """[[overrides]]
+    variable = "gain.u"
+    value = 0.0
+    start_time = 0.5
+    """, "loop")
     rc, out, err = quadload("export", path, "--out", tmp_path / "export", "--fmus", registered_fmus)
     assert rc == 0
     warnings = [line for line in err.splitlines() if line.startswith("quadload: warning: ")]

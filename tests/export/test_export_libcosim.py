@@ -9,7 +9,9 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmus.registry import FMUS
 from orchestrator.export import export_scenario
 from orchestrator.scenario import load_scenario
-from support.export import PLANT_SPRING, SCENARIOS, differences, export_and_ours, ours, report, theirs, write_scenario
+
+from support.export import PLANT_SPRING, differences, export_and_ours, ours, report, theirs, write_scenario
+from support.scenarios import SCENARIOS
 
 TOL = 1e-9
 

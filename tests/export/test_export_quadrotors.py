@@ -7,9 +7,11 @@ from xml.etree import ElementTree
 
 import pytest
 
-from support.build import build_fmus
 from fmus.registry import QUADROTOR_MODELS, model_name
-from support.export import SCENARIOS, differences, export_and_ours, report, theirs
+
+from support.build import build_fmus
+from support.export import differences, export_and_ours, report, theirs
+from support.scenarios import SCENARIOS
 
 TOL = 1e-9
 N = 6

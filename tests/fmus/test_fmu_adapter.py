@@ -1,5 +1,5 @@
 """The python flavour: the pythonfmu adapter and its build, on the toy blocks (validity, exactness,
-isolation, faults, roll-back). The native FMUs have their own tests (tests/test_native_*.py)."""
+isolation, faults, roll-back). The native FMUs have their own tests (tests/fmus/test_native_*.py)."""
 from __future__ import annotations
 
 import gc
@@ -19,9 +19,10 @@ from fmpy.fmi2 import fmi2Discard, fmi2Fatal
 from fmpy.validation import validate_fmu
 
 from components.toys import Gain, Integrator
-from support.build import ROOT, TOYS, build_fmus
 from fmus import state_codec
 from fmus import python_build as build
+
+from support.build import ROOT, TOYS, build_fmus
 
 STEP = 0.01
 

@@ -8,8 +8,9 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from support.build import CONTROLLERS, build_fmus
 from fmus import registry
+
+from support.build import CONTROLLERS, build_fmus
 
 H, STEPS = 2e-3, 150
 

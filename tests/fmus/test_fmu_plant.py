@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from support.build import PLANTS
 from fmus import registry
+
+from support.build import PLANTS
 
 H, STEPS = 1e-3, 200
 
@@ -64,7 +65,7 @@ def test_fmpy_validate_finds_no_problem(plant_fmus, name):
 @pytest.mark.parametrize("name", ["PlantReduced"])
 def test_fmu_reproduces_the_block(plant_fmus, open_fmu, name):
     """Plant's C model differs from its numpy block by the stiff cable's magnified rounding: held to
-    the bound derived for it in tests/test_native_plant.py (test_outputs_equal_the_blocks_to_rounding)."""
+    the bound derived for it in tests/fmus/test_native_plant.py (test_outputs_equal_the_blocks_to_rounding)."""
     block = registry.make_block(name)  # ImportError here while components/plant/block.py is missing
     inst = open_fmu(plant_fmus[name])
     start(inst, block)

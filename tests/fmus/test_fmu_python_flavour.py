@@ -18,9 +18,10 @@ from fmpy import read_model_description
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from support.build import ROOT
 from fmus.registry import FMUS
 from orchestrator.run import run_scenario
+
+from support.build import ROOT
 from support.scenarios import SCENARIOS
 
 # one worker runs all its tests, so its module fixtures are made once

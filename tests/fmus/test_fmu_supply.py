@@ -13,8 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from support.build import ROOT
 from fmus.archive import read_zip, write_zip
+
+from support.build import ROOT
 
 TOY = ROOT / "scenarios" / "toy_loop.toml"
 PROCESSES = 3

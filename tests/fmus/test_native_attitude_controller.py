@@ -2,7 +2,7 @@
 attitude_law.c) against the Python block, the oracle: outputs, every parameter message, the non-finite
 input and the not-yet-valid attitude, the differentiator's memory through FMU states.
 
-Outputs: tests/test_control_attitude_native.py's bound, TOL units of rounding on each output's scale
+Outputs: tests/components/test_control_attitude_native.py's bound, TOL units of rounding on each output's scale
 (its module docstring says why), the scales from the block's memory. The rotation decision inside
 the kernel's flagging margin (ROTATION_FLAG_TOL to MANIFOLD_TOL), which the block leaves to numpy's
 manifold_problem, is made in C.

@@ -13,6 +13,7 @@ import pytest
 from components.control.disturbance import Disturbance
 from components.errors import ParameterError
 from components.interface import vec
+
 from support.native_oracle import fmu_error, native_fixtures
 from support.disturbance import BAD_TABLES, HEADER
 

@@ -17,9 +17,10 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 from fmpy.validation import validate_fmu
 
-from support.build import ROOT, Instance
 from fmus.native_build import library_suffix, platform_folder
 from fmus.registry import FMUS
+
+from support.build import ROOT, Instance
 
 # one worker runs all its tests, so its module fixtures are made once
 pytestmark = pytest.mark.xdist_group("test_native_fmus")

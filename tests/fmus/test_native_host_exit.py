@@ -7,6 +7,7 @@ import sys
 import time
 
 from fmus.registry import FMUS
+
 from support.native_hosts import native, run_many
 
 RUNS = 20

@@ -12,10 +12,12 @@ import libcosimpy
 import numpy as np
 import pytest
 
-from support.native_hosts import HOSTS, bare, bare_env_for, cc, native, run_many
 from orchestrator.export import export_scenario
 from orchestrator.scenario import load_scenario
-from support.export import SCENARIOS, differences, ours, report
+
+from support.native_hosts import HOSTS, bare, bare_env_for, cc, native, run_many
+from support.export import differences, ours, report
+from support.scenarios import SCENARIOS
 
 LIBCOSIMC = Path(libcosimpy.__file__).parent / "libcosimc"
 SCENARIO = SCENARIOS / "multirate_default.toml"

@@ -2,7 +2,7 @@
 the Python block, the oracle: outputs, the rest command, every message, the FMU state.
 
 Tolerance, per output group, relative to its scale (its largest |value| in the oracle; a group that
-is zero there must be zero here): RTOL = 1e-12, tests/test_control_load_native.py's bound for
+is zero there must be zero here): RTOL = 1e-12, tests/components/test_control_load_native.py's bound for
 load_law.c against the numpy law (measured there: 2.2e-14). The C model computes J_inv and
 P_pinv = P^T (P P^T)^-1 by its own elimination (linalg.c), the block by LAPACK: with
 cond(P P^T) = 5.1 and cond(J_L) = 4.8 for the paper's values, each inverse is within ~cond * 6
@@ -19,6 +19,7 @@ from components.control.load_block import LoadController
 from components.errors import NumericalError, ParameterError
 from components.interface import mat, vec
 from components.manifold import expm_so3
+
 from support.native_oracle import assert_numpy_refused, assert_refused_alike, fmu_error, native_fixtures, oracle
 from support.load_law import RTOL, SCENARIO_GAINS, random_inputs
 from support.load_controller import N, STEP, worst

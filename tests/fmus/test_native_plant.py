@@ -5,7 +5,7 @@ Numbers. The block computes in numpy; the FMU builds its constants in C: the pri
 cyclic Jacobi in C: an ulp or so apart, eigenvectors of other signs), the initial state (state.py
 to_bodies) with numpy's matmul, which goes through BLAS (its own summation order, fused
 multiply-adds on some CPUs). So the runs differ by rounding from the first output on, and are held
-to the bound tests/test_plant_native.py derives for the two kernels: C EPS (1 + KAPPA) (N + 1) of
+to the bound tests/components/test_plant_native.py derives for the two kernels: C EPS (1 + KAPPA) (N + 1) of
 each output family's scale (one step may differ by a few ulp, magnified by the stiff cable's
 KAPPA = k X / T_max, and N steps add at most linearly). Measured over these cases, seeds 0-3: at
 most 7 of its 2416 units (N = 150).
@@ -38,6 +38,7 @@ from components.errors import NumericalError, ParameterError
 from components.interface import mat
 from components.plant.block import ElasticPlant
 from fmus.build import build_one
+
 from support.native_oracle import Fmu, set_inputs
 from support.plant_cases import excited_state, random_inputs
 from support.plant import C, families, params_of, plant_params, rounding_unit, worst

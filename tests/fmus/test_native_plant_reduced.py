@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 
 from fmus.build import build_one
+
 from support.plant_reduced import EPS, H, HOVER, MOVING, NAME, POLAR, block_with, deviation, families, inf, kappa, nan, run_block, run_fmu, start_fmu, swaying
 
 STEPS = 250                   # 0.5 s

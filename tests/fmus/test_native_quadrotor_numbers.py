@@ -1,6 +1,6 @@
 """The models for other numbers of quadrotors (Plant_nN, PlantReduced_nN, LoadController_nN: the same C
 with the layout's QL_N = N) against their Python blocks, for N = 3, 6 and 8 (5 and 7 marked slow):
-the same numbers within the bounds the n = 4 tests derive (tests/test_native_plant.py,
+the same numbers within the bounds the n = 4 tests derive (tests/fmus/test_native_plant.py,
 test_native_plant_reduced.py, test_native_load_controller.py; those bounds do not depend on N: for the
 default attachment points, n points on one ellipse, cond(P P^T) = 5.07 for every N), the same
 messages, which name the model (MODEL_IDENTIFIER in C, the interface's model name in Python), the
@@ -14,6 +14,7 @@ import pytest
 
 from fmus.build import build_one
 from fmus.registry import model_name
+
 from support.native_oracle import Fmu, assert_refused_alike, fmu_error, initializing, oracle
 from support.plant_cases import excited_state
 from support.load_law import RTOL, random_inputs
@@ -126,7 +127,7 @@ def test_a_non_finite_input_is_named_with_the_model_as_the_block_names_it(fmu_of
 
 @pytest.mark.parametrize("n", [3, 4, 8])
 def test_energy_without_damping_or_inputs_drifts_below_1e_8_in_5_s(fmu_of, open_fmu, n):
-    """The C model for N (cable.c = 0, k = 1e3 N/m as tests/test_plant_invariants.py holds n = 4 to 1e-8;
+    """The C model for N (cable.c = 0, k = 1e3 N/m as tests/components/test_plant_invariants.py holds n = 4 to 1e-8;
     every input 0, so the quadrotors fall with the load): |E(t) - E(0)| / |E(0)| over 5 s of 1 ms steps."""
     f = Fmu(open_fmu(fmu_of(model_name("Plant", n))))
     p = plant_params({"cable.k": 1e3, "cable.c": 0.0, "cable.tension_only": False}, n)

@@ -1,7 +1,7 @@
 """The native Reference FMU (components/native/models/reference.c around trajectory.c) against the Python
 block, the oracle: the published trajectory, every parameter message, the FMU state.
 
-Against the block (Trajectory.evaluate): tests/test_reference.py's bound, TOL units of rounding
+Against the block (Trajectory.evaluate): tests/components/test_reference.py's bound, TOL units of rounding
 times each output's scale, for the same reason as there (libm, summation order).
 """
 from __future__ import annotations

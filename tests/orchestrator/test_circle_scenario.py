@@ -14,6 +14,7 @@ from components.control.load_block import LoadController
 from components.interface import vec
 from orchestrator.models import from_interface, from_model_description
 from orchestrator.run import run_scenario
+
 from support.scenarios import SCENARIOS
 
 CIRCLE = SCENARIOS / "circle_disturbed.toml"

@@ -9,10 +9,11 @@ from orchestrator.errors import ScenarioError
 from orchestrator.run import run_scenario
 from orchestrator.results import csv_column
 from orchestrator.run import check_scenario
+
 from support.scenarios import SCENARIOS
 from support.export import differences
 
-TOL = 1e-9        # what the export's libcosim comparison holds (tests/test_export_libcosim.py)
+TOL = 1e-9        # what the export's libcosim comparison holds (tests/export/test_export_libcosim.py)
 JACOBI_3S = ["stop_time=3", "coupling=jacobi"]
 
 

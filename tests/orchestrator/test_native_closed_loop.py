@@ -15,6 +15,7 @@ import pytest
 from fmpy.util import read_csv
 
 from orchestrator.run import run_scenario
+
 from support.scenarios import SCENARIOS
 
 BOUND = 1e-12   # m

@@ -10,6 +10,7 @@ import pytest
 from fmpy.util import read_csv
 
 from orchestrator.run import run_scenario
+
 from support.scenarios import SCENARIOS
 
 G, K, H, X0, N = -0.5, 2.0, 0.01, 1.0, 100  # scenarios/toy_loop.toml

@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from support.build import ROOT
 from fmus.registry import FMUS
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
-from support.scenarios import SCENARIOS, scenario_files
+
+from support.build import ROOT
+from support.scenarios import RAMP_INTO_GAIN, SCENARIOS, scenario_files
 
 SHORT = {"plant_hover": ["stop_time=0.1"]}
 
@@ -32,7 +33,7 @@ def test_fmu_and_direct_backends_write_the_same_bytes(tmp_path, registered_fmus,
         assert r.status == "ok", r.error
         files.append(r.csv.read_bytes())
     assert files[0] == files[1] and files[0].count(b"\n") > 10
-    for backend in ("fmu", "direct"):  # deterministic: run again, the same bytes (tests/test_reliability_determinism.py)
+    for backend in ("fmu", "direct"):  # deterministic: run again, the same bytes (tests/reliability/test_reliability_determinism.py)
         again = run_scenario(SCENARIOS / f"{name}.toml", tmp_path / f"again_{backend}", settings, backend, registered_fmus)
         assert again.csv.read_bytes() == files[0]
 
@@ -76,22 +77,11 @@ def test_a_failing_fmu_stops_the_run_cleanly(tmp_path, registered_fmus, fmi_call
 
 
 def test_a_nan_in_a_recorded_output_stops_the_run(tmp_path, scenario_file, registered_fmus, fmi_calls):
-    path = scenario_file("""
-        stop_time = 1.0
-        step = 0.1
-        [instances.ramp]
-        model = "ToyIntegrator"
-        inputs = { u = 1.0 }
-        [instances.gain]
-        model = "ToyGain"
-        inputs = { enabled = true }
-        [connections]
-        "gain.u" = "ramp.x"
-        [[overrides]]
-        variable = "gain.u"
-        value = inf
-        start_time = 0.5
-        """)
+    path = scenario_file(RAMP_INTO_GAIN + """[[overrides]]
+    variable = "gain.u"
+    value = inf
+    start_time = 0.5
+    """)
     r = run_scenario(path, tmp_path / "nan", (), "fmu", registered_fmus)
     assert r.status == "failed" and r.error == "instance 'gain': recorded value y is inf at t = 0.6 s"
     res = read_csv(r.csv)

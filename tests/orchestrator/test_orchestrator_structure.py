@@ -11,18 +11,7 @@ from orchestrator.patterns import fill, match
 from orchestrator.run import check_scenario
 from orchestrator.scenario import load_scenario
 
-LOOP = """
-    stop_time = 1.0
-    step = 0.01
-    [instances.integrator]
-    model = "ToyIntegrator"
-    [instances.gain]
-    model = "ToyGain"
-    inputs = { enabled = true }
-    [connections]
-    "gain.u" = "integrator.x"
-    "integrator.u" = "gain.y"
-    """
+from support.scenarios import LOOP
 
 
 def check(path, *settings):

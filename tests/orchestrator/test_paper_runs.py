@@ -12,6 +12,7 @@ import pytest
 from fmpy.util import read_csv
 
 from orchestrator.run import run_scenario
+
 from support.scenarios import SCENARIOS
 
 # one worker runs all its tests, so its module fixtures are made once

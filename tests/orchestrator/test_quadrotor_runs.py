@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from support.build import build_fmus
 from fmus.registry import QUADROTOR_MODELS, model_name
 from orchestrator.run import run_scenario
+
+from support.build import build_fmus
 from support.scenarios import SCENARIOS
 
 TRACKED_AFTER = 20.0      # s: the last 20 s of the 40

@@ -10,6 +10,7 @@ import pytest
 from orchestrator.errors import ScenarioError
 from orchestrator.run import check_scenario
 from orchestrator.scenario import load_scenario
+
 from support.scenarios import SCENARIOS, scenario_files
 
 PAPER = SCENARIOS / "paper_nominal.toml"

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from support.build import ROOT
 from orchestrator.failure import model_message
 from orchestrator.warning_log import WarningLog
+
+from support.build import ROOT
 
 NOMINAL = "scenarios/paper_nominal.toml"
 INTERNALS = ("fmi2", "PyObject", "Fatal py", "Traceback", "Error:")

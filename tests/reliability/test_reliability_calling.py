@@ -1,4 +1,4 @@
-"""FMU calling-sequence errors of the native FMUs (tests/test_fmu_adapter.py covers the python
+"""FMU calling-sequence errors of the native FMUs (tests/fmus/test_fmu_adapter.py covers the python
 flavour's). Each is an FMI error status with a logged message naming what was wrong, never a crash,
 and the instance keeps working: fmi2Error for a call the FMU refuses, fmi2Discard for a step the
 model rejects."""

@@ -1,7 +1,7 @@
 """Determinism: the same scenario gives byte-identical CSVs run after run, with both backends, and
 in fresh processes with different hash seeds (set and dict orders, object addresses and the like
 must not leak into results). The in-process repetition of every scenario kind is in
-tests/test_orchestrator_run.py::test_fmu_and_direct_backends_write_the_same_bytes."""
+tests/orchestrator/test_orchestrator_run.py::test_fmu_and_direct_backends_write_the_same_bytes."""
 from __future__ import annotations
 
 import hashlib
@@ -12,8 +12,9 @@ import sys
 
 import pytest
 
-from support.build import ROOT
 from orchestrator.run import run_scenario
+
+from support.build import ROOT
 from support.scenarios import SCENARIOS
 
 CASES = {"plant_hover": ["stop_time=0.05", "record.interval=0.001", "plant.init.cable[2].l=1.001"],

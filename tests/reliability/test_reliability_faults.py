@@ -11,8 +11,9 @@ import sys
 
 import pytest
 
-from support.build import ROOT
 from orchestrator.testing.faults import CALLS, Fault, inject
+
+from support.build import ROOT
 from support.scenarios import SCENARIOS
 
 LOOP = SCENARIOS / "toy_loop.toml"  # integrator -> gain -> integrator, 0.01 s steps

@@ -22,6 +22,7 @@ from fmus.registry import FMUS
 from orchestrator.observers import Observer
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+
 from support.scenarios import SCENARIOS
 from support.longrun import RECORD, hover
 

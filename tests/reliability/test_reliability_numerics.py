@@ -13,22 +13,14 @@ from fmpy.util import read_csv
 from components.block import Block
 from components.interface import Interface, Variable
 from orchestrator.run import run_scenario
-from support.scenarios import SCENARIOS
+
+from support.scenarios import HOVERING_PLANT, RAMP_INTO_GAIN, SCENARIOS
 
 BACKENDS = ("fmu", "direct")
 HOVER = """
     stop_time = 0.01
     step = 0.001
-    [instances.plant]
-    model = "Plant"
-    [instances.plant.parameters]
-    "init.load.x" = [0.0, 0.0, 1.0]
-    "init.cable[*].l" = 1.0004905
-    [instances.plant.inputs]
-    "quad[*].f" = 12.31155
-    "quad[*].M[*]" = 0.0
-    "dist.*" = 0.0
-    [record]
+    """ + HOVERING_PLANT + """[record]
     variables = ["plant.load.x[*]", "plant.quad[2].f"]
     """
 
@@ -66,24 +58,13 @@ def test_a_state_overflowing_to_inf_stops_the_plant_naming_the_variables(tmp_pat
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_non_finite_output_never_crosses_a_connection(tmp_path, scenario_file, registered_fmus, backend):
-    path = scenario_file("""
-        stop_time = 1.0
-        step = 0.1
-        [instances.ramp]
-        model = "ToyIntegrator"
-        inputs = { u = 1.0 }
-        [instances.gain]
-        model = "ToyGain"
-        inputs = { enabled = true }
-        [connections]
-        "gain.u" = "ramp.x"
-        [[overrides]]
-        variable = "ramp.u"
-        value = -inf
-        start_time = 0.5
-        [record]
-        variables = ["gain.y"]
-        """)
+    path = scenario_file(RAMP_INTO_GAIN + """[[overrides]]
+    variable = "ramp.u"
+    value = -inf
+    start_time = 0.5
+    [record]
+    variables = ["gain.y"]
+    """)
     r = run_scenario(path, tmp_path / backend, (), backend, registered_fmus)
     assert r.status == "failed" and r.error == "instance 'ramp': output x is -inf at t = 0.6 s: it feeds gain.u"
     res = read_csv(r.csv)
@@ -91,7 +72,7 @@ def test_a_non_finite_output_never_crosses_a_connection(tmp_path, scenario_file,
 
 
 def test_a_rotation_drifting_off_so3_stops_the_run(tmp_path, monkeypatch):
-    """The plant checks R^T R = I to 1e-6 after every step (tests/test_plant_slack.py at block level);
+    """The plant checks R^T R = I to 1e-6 after every step (tests/components/test_plant_slack.py at block level);
     here quadrotor 2's attitude is scaled off SO(3) by 2e-6 in the 4th step, inside the master."""
     from components.plant.cartesian import CartesianIntegrator
     step, calls = CartesianIntegrator.step, []

@@ -2,7 +2,7 @@
 signal handled alike (orchestrator/signals.py), whole files (orchestrator/atomic.py), a CSV that
 grows by whole rows, reruns that replace exactly their own files (orchestrator/run_folder.py).
 
-Runs go through the real command line in child processes (tests/cli_children.py) on the direct
+Runs go through the real command line in child processes (tests/support/cli_children.py) on the direct
 backend, which does not matter here: plant_hover, whose plant steps at 1 ms and is recorded every
 10 ms (a row of 32 values)."""
 from __future__ import annotations
@@ -17,10 +17,11 @@ import threading
 import numpy as np
 import pytest
 
-from support import cli_children
-from support.build import ROOT
 from orchestrator.lock import LOCK_NAME, FolderLocked, folder_lock, holder
 from orchestrator.results import INCOMPLETE, load_summary, read_results, write_summary
+
+from support import cli_children
+from support.build import ROOT
 from support.scenarios import SCENARIOS
 
 HOVER = SCENARIOS / "plant_hover.toml"

@@ -11,10 +11,11 @@ from pathlib import Path
 
 import pytest
 
-from support.build import ROOT
 from orchestrator.archive import ArchiveError, check_archive, safe_extract
 from orchestrator.errors import ScenarioError
 from orchestrator.run import run_scenario
+
+from support.build import ROOT
 
 SOURCES = ("orchestrator", "components", "fmus")
 CODE_FROM_DATA = {"eval", "exec", "compile", "__import__"}

@@ -8,6 +8,7 @@ import pytest
 from orchestrator.errors import ScenarioError
 from orchestrator.study.analysis import fmt, slope
 from orchestrator.study.report import study
+
 from support.scenarios import SCENARIOS
 
 # one worker runs all its tests, so its module fixtures are made once

@@ -15,9 +15,9 @@ import pytest
 from orchestrator.errors import ScenarioError
 from orchestrator.study.sweep import load_sweep, toml_value
 from orchestrator.study.sweep_run import CASE_FILE, run_sweep
-
 from orchestrator.study.analysis import check_study
 from orchestrator.study.sweep_run import check_cases
+
 from support.scenarios import SCENARIOS, SWEEP_FILES
 
 ROOT = Path(__file__).resolve().parents[2]

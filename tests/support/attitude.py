@@ -1,4 +1,5 @@
-"""The attitude controller's C law against the numpy law: tolerances, random sequences and their conditioning (components/test_control_attitude_native.py explains the bound)."""
+"""The attitude controller's C law against the numpy law: tolerances, random sequences and their
+conditioning (components/test_control_attitude_native.py explains the bound)."""
 from __future__ import annotations
 
 import numpy as np

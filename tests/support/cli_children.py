@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 CONTEXT = multiprocessing.get_context("forkserver")
-CONTEXT.set_forkserver_preload(["support.cli_children", "orchestrator.app.cli", "orchestrator.run", "orchestrator.app.figures",
-                                "orchestrator.app.plot", "orchestrator.backends.direct", "matplotlib.pyplot"])
+CONTEXT.set_forkserver_preload(["support.cli_children", "orchestrator.app.cli", "orchestrator.run",
+                                "orchestrator.app.figures", "orchestrator.app.plot", "orchestrator.backends.direct",
+                                "matplotlib.pyplot"])
 
 
 def _redirect(fd: int, path: Path) -> None:

@@ -1,4 +1,4 @@
-"""Shared by tests/test_export_*.py (no tests here): a plant scenario with a slower feedthrough
+"""Shared by the export tests (tests/export/): a plant scenario with a slower feedthrough
 instance, our master's Jacobi run and libcosim's run of the export, and how they are compared."""
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from orchestrator.observers import Observer
 from orchestrator.run import run_scenario
 from orchestrator.timebase import to_seconds
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+from support.scenarios import HOVERING_PLANT
 
 # plant_hover, its load pulled down by a spring-like gain 5x slower than the plant; the gain's
 # initial output (-2 N) depends on the plant's initial load.x[3] = 1 m, so initialisation counts.
@@ -22,19 +22,7 @@ PLANT_SPRING = """
     stop_time = 1.0
     step = 0.001
     coupling = "jacobi"
-
-    [instances.plant]
-    model = "Plant"
-
-    [instances.plant.parameters]
-    "init.load.x" = [0.0, 0.0, 1.0]
-    "init.cable[*].l" = 1.0004905
-
-    [instances.plant.inputs]
-    "quad[*].f" = 12.31155
-    "quad[*].M[*]" = 0.0
-    "dist.*" = 0.0
-
+    """ + HOVERING_PLANT + """
     [instances.spring]
     model = "ToyGain"
     step = 0.005

@@ -1,4 +1,5 @@
-"""The LoadController FMU against its block: the step and the worst deviation on group scales (fmus/test_native_load_controller.py)."""
+"""The LoadController FMU against its block: the step and the worst deviation on group scales
+(fmus/test_native_load_controller.py)."""
 from __future__ import annotations
 
 import numpy as np

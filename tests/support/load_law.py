@@ -1,4 +1,5 @@
-"""The load controller's C law against the numpy law: its bound and random inputs (components/test_control_load_native.py)."""
+"""The load controller's C law against the numpy law: its bound and random inputs
+(components/test_control_load_native.py)."""
 from __future__ import annotations
 
 import numpy as np

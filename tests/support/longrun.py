@@ -1,4 +1,5 @@
-"""The long hover runs of reliability/test_reliability_longrun.py, importable by the child process that traces them."""
+"""The long hover runs of reliability/test_reliability_longrun.py, importable by the child process that
+traces them."""
 from __future__ import annotations
 
 import time

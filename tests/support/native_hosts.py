@@ -1,4 +1,4 @@
-"""Shared by the tests of native FMUs in C hosts (tests/test_native_host*.py; no tests here).
+"""Shared by the tests of native FMUs in C hosts (tests/fmus/test_native_host*.py; no tests here).
 
 The native FMUs are the suite's own build (the registered_fmus fixture), extracted once;
 the C hosts of tests/hosts/ are compiled with cc into the test's temporary folder and run with no

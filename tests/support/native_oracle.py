@@ -180,7 +180,7 @@ class NativePlant:
     """The Plant's C model (its cached native FMU, in this process) with the calls of a
     CartesianIntegrator: load(BodyState), step(Inputs, h), bodies() (from the published outputs),
     order (the automatic choice as cartesian.py makes it, which the C model makes alike:
-    tests/test_native_plant.py). The label of what it runs is `kernel`."""
+    tests/fmus/test_native_plant.py). The label of what it runs is `kernel`."""
     kernel = "native"
 
     def __init__(self, open_fmu, p, order: int = 0, max_step: float = 1e-3):

@@ -1,4 +1,5 @@
-"""The plant's numpy and C kernels compared: the parameter cases, the output families and the rounding bound (components/test_plant_native.py derives it)."""
+"""The plant's numpy and C kernels compared: the parameter cases, the output families and the rounding
+bound (components/test_plant_native.py derives it)."""
 from __future__ import annotations
 
 import re
@@ -21,7 +22,7 @@ def cable(eps, damped=True):
 
 # inertias whose principal axes are not the body axes (the kernel's V_L, V_Q are then no permutations),
 # with distinct eigenvalues: within a repeated one's plane the principal axes are arbitrary, and
-# the C model's eigensolver and numpy's pick different ones (tests/test_native_plant.py says why
+# the C model's eigensolver and numpy's pick different ones (tests/fmus/test_native_plant.py says why
 # that is not rounding)
 TILT = expm_so3(np.array([0.3, -0.5, 0.7]))
 TILTED_J_Q = np.diag([0.005, 0.006, 0.012])

@@ -1,4 +1,5 @@
-"""A run of the Plant block or its native FMU, row by row, for the comparisons of fmus/test_native_plant.py."""
+"""A run of the Plant block or its native FMU, row by row, for the comparisons of
+fmus/test_native_plant.py."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
-"""PlantReduced's block and native FMU run side by side, and the bound they are held to (fmus/test_native_plant_reduced.py)."""
+"""PlantReduced's block and native FMU run side by side, and the bound they are held to
+(fmus/test_native_plant_reduced.py)."""
 from __future__ import annotations
 
 import math

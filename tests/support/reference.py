@@ -1,4 +1,5 @@
-"""The reference's output groups, its bound and the random trajectories that hold the C model to Trajectory.evaluate."""
+"""The reference's output groups, its bound and the random trajectories that hold the C model to
+Trajectory.evaluate."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +8,7 @@ from components.control.reference import HEADINGS, POS_NAMES, RATE_NAMES, TRAJEC
 from components.interface import mat, vec
 
 
-# -- the C model against numpy (tests/test_native_reference.py) -------------------------------------
+# -- the C model against numpy (tests/fmus/test_native_reference.py) -------------------------------------
 # Both run the same Taylor arithmetic in the same order; they differ where numpy's libm (sin, cos,
 # arctan2) or its matrix-product summation differ from C's: by rounding. The tolerance on an output
 # of derivative order k (x, R: 0 ... s, dddOmega: 4) is TOL U times its scale, U = 2.2e-16:

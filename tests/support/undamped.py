@@ -1,4 +1,5 @@
-"""The undamped slack case: the reference's runs, which tests/golden/regenerate.py writes to its golden file and components/test_plant_native.py holds the C model to."""
+"""The undamped slack case: the reference's runs, which tests/golden/regenerate.py writes to its golden
+file and components/test_plant_native.py holds the C model to."""
 from __future__ import annotations
 
 from pathlib import Path

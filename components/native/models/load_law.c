@@ -1,7 +1,7 @@
 /* The load controller of components/control/load.py in C: LoadLaw.__call__(s, reference_series(d))
    with the LoadController block's input checks (load_law.h declares the structs).
 
-   The numpy implementation is the reference; tests/test_native_load_controller.py holds the two
+   The numpy implementation is the reference; tests/fmus/test_native_load_controller.py holds the two
    together. The formulas are load.py's, in the same order where the order is load.py's own (which
    operand is added first, where a factor is applied); the sums inside numpy's matrix products and
    Cauchy products have no order this code could copy, so the results agree to rounding, not bits.

@@ -3,7 +3,7 @@
    CoordinateIntegrator(reduced=True) does (classical RK4 in the embedding space, then back onto
    SO(3) and S^2 after each sub-step), with the block's parameter checks, initial state, outputs and
    run-time checks in its order and wording. The numpy code stays the reference
-   (tests/test_native_plant_reduced.py); the formulas follow it operation by operation where that is
+   (tests/fmus/test_native_plant_reduced.py); the formulas follow it operation by operation where that is
    cheap, so the two differ by rounding (numpy's BLAS/LAPACK order their sums their own way).
 
    `kernel`: "numpy" is refused, as by every native model (ql_check_kernel): it names the python

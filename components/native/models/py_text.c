@@ -1,5 +1,5 @@
 /* Python's text rules in C (py_text.h). The character tables are those of the Python the blocks
-   run on (3.11, Unicode 14.0): tests/test_native_py_text.py holds them to unicodedata. */
+   run on (3.11, Unicode 14.0): tests/components/test_native_py_text.py holds them to unicodedata. */
 #include "py_text.h"
 
 #include <locale.h>
