@@ -48,7 +48,7 @@ def test_disturbed_error_is_ultimately_bounded(runs):
         assert late < 0.02 * 3.4                   # below 2 % of the 3.4 m initial error
 
 
-@pytest.mark.parametrize("name", ["paper_nominal", "multirate_default"])
+@pytest.mark.parametrize("name", ["paper_nominal", "paper_disturbed", "multirate_default"])
 def test_native_fmus_and_the_direct_backend_write_the_same_bytes_over_40_s(tmp_path, registered_fmus, runs, name):
     """Both run the same C models (the direct backend the build cache's binaries, in this process)."""
     fmu = runs[name].csv if name in runs else run_scenario(SCENARIOS / f"{name}.toml", tmp_path / "fmu", (), "fmu",
