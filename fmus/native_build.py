@@ -13,6 +13,7 @@ Builds are cached by that hash (`cached_build`): written atomically, safe when s
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import platform
@@ -72,10 +73,22 @@ def library_suffix() -> str:
 
 
 def source_files(name: str, root: Path = ROOT) -> dict[str, bytes]:
-    """sources/ of the FMU `name` (file name -> bytes), the generated layout included."""
+    """sources/ of the FMU `name` (file name -> bytes), the generated layout included.
+
+    Kept per process for the same registry entry and the same C files (their sizes and times):
+    writing the modelDescription and the layout costs up to 60 ms, and every run asks for it."""
     e = entry(name)
     if e.native is None:
         raise KeyError(f"{name} has no native model in fmus/registry.py")
+    c_files = sorted(p for folder in (root / "components" / "native", root / "fmus" / "native")
+                     for p in folder.rglob("*") if p.suffix in (".c", ".h"))
+    seen = tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in c_files)
+    return dict(_source_files(name, root, repr(e), seen))
+
+
+@functools.lru_cache(maxsize=256)
+def _source_files(name: str, root: Path, entry_repr: str, seen: tuple) -> dict[str, bytes]:
+    e = entry(name)
     model, defines, links = e.native.model, e.native.defines, e.native.links
     native = root / "components" / "native"
     files = [root / "fmus" / "native" / "fmi2.c", native / "models" / f"{model}.c",

@@ -3,6 +3,8 @@ or a block's Interface. Both give the same ModelInfo for the same model, so the 
 (and every check on it) is independent of the backend."""
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,10 +97,17 @@ def _parse_start(type_: str, text: str | None):
 
 
 def from_model_description(path: Path):
-    """(ModelInfo, fmpy ModelDescription) of an FMU file."""
+    """(ModelInfo, fmpy ModelDescription) of an FMU file; read once per process for the same file
+    (its size and time), since reading the Plant's takes ~20 ms and every run reads it."""
+    stat = Path(path).stat()
+    return _from_model_description(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=256)
+def _from_model_description(path: str, mtime_ns: int, size: int):
     from fmpy import read_model_description
 
-    md = read_model_description(str(path))
+    md = read_model_description(path)
     if md.coSimulation is None:
         raise ValueError(f"{path} is not a co-simulation FMU")
     variables = tuple(Var(v.name, v.causality, v.type, _parse_start(v.type, v.start), v.unit or "",

@@ -438,7 +438,7 @@ STUDY_SWEEP = f"""
 base = "{SCENARIOS / 'toy_loop.toml'}"
 backend = "direct"
 [set]
-stop_time = 40.0
+stop_time = 100.0           # ~0.5 s a case: the other worker is still in its case when the first ends
 "record.interval" = 0.1
 [grid]
 "gain.k" = [1.0, 1.5, 2.0, 2.5]
@@ -511,7 +511,7 @@ def test_a_sweep_runs_again_a_case_whose_summary_says_it_did_not_finish(tmp_path
     from orchestrator.study.sweep_run import run_sweep
 
     sweep = tmp_path / "sw.toml"
-    sweep.write_text(STUDY_SWEEP.replace("stop_time = 40.0", "stop_time = 1.0"))
+    sweep.write_text(STUDY_SWEEP.replace("stop_time = 100.0", "stop_time = 1.0"))
     sw = load_sweep(sweep)
     first = run_sweep(sw, tmp_path / "out", workers=1)
     stuck = first[2].folder / "summary.json"
