@@ -250,8 +250,8 @@ def test_a_signal_defers_while_stepping_and_raises_anywhere_else():
             os.kill(os.getpid(), signal.SIGTERM)
             threading.Event().wait(0.01)
             assert stop.signum == signal.SIGTERM
-            with pytest.raises(Interrupted):
-                os.kill(os.getpid(), signal.SIGHUP)
+            with pytest.raises(Interrupted):   # SIGTERM again: nohup leaves SIGHUP ignored, a background job SIGINT
+                os.kill(os.getpid(), signal.SIGTERM)
                 threading.Event().wait(5)
     assert signal.getsignal(signal.SIGTERM) is before
 
