@@ -8,6 +8,8 @@ tested against.
 """
 from __future__ import annotations
 
+import functools
+
 from ..errors import ScenarioError, SimulationError
 from ..models import CAST, ModelInfo, from_interface
 from .fmi import FmuBackend
@@ -22,10 +24,10 @@ class DirectBackend:
         self._blocks: set[str] = set()   # models with an instance run as its Python block
 
     def model(self, name: str, key: str) -> ModelInfo:
-        from fmus.registry import FMUS, known, make_block
+        from fmus.registry import FMUS, entry, known
         if not known(name):
             raise ScenarioError(self.scenario.where(), key, f"unknown model '{name}'; registered: {', '.join(FMUS)}")
-        return from_interface(make_block(name).interface)
+        return _model_info(name, repr(entry(name)))
 
     def instantiate(self, model: ModelInfo, name: str, values: dict | None = None):
         from fmus.registry import entry
@@ -47,6 +49,14 @@ class DirectBackend:
     def close(self) -> None:
         if self._native is not None:
             self._native.close()
+
+
+@functools.lru_cache(maxsize=256)
+def _model_info(name: str, registered_as: str) -> ModelInfo:
+    """The model's variables from its interface, once per process per registry entry: building a
+    block to read them costs ~17 ms for the Plant, and every run asks."""
+    from fmus.registry import make_block
+    return from_interface(make_block(name).interface)
 
 
 def _cached_fmu(name: str):
