@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Installs everything and runs the test suite. pytest's own exit code is kept:
-# 5 (nothing collected) fails the run like any other failure.
+# Installs everything, compiles the FMUs the suite runs into the build cache, and runs the test
+# suite. pytest's own exit code is kept: 5 (nothing collected) fails the run like any other failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+# compiling is set-up, as for the main job: a later run finds these in the cache (keyed by source)
+.venv/bin/python -m fmus.build --out build/fmus --quadrotors 3 5 6 7 8 > /dev/null
 exec .venv/bin/python -m pytest -q "$@"
