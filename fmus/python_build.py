@@ -20,7 +20,6 @@ with fixed timestamps.
 """
 from __future__ import annotations
 
-import argparse
 import ast
 import contextlib
 import hashlib

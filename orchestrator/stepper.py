@@ -13,7 +13,6 @@ from __future__ import annotations
 import ctypes as C
 from pathlib import Path
 
-from .errors import SimulationError
 
 SOURCE = Path(__file__).with_name("stepper.c")
 BOUND, ROWS, HEARD, CALL, NOT_FINITE = range(5)

@@ -167,7 +167,7 @@ class FmuSlave:
             positions, refs = groups.setdefault(v.type, ([], []))
             positions.append(pos)
             refs.append(v.vr)
-        fmu, size = self._fmu, len(names)
+        size = len(names)
         getters = [(f"fmi2Get{t}", self._getter(t, refs), refs, pos, READ_CAST[t]) for t, (pos, refs) in groups.items()]
         setters = [(f"fmi2Set{t}", self._setter(t, refs), refs, pos) for t, (pos, refs) in groups.items()]
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import functools
 import re
-import sys
 from dataclasses import dataclass
 
 # FMI 2.0 function -> FMPy FMU2Slave method, for every call the master makes that has a status
