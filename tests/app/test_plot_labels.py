@@ -14,6 +14,9 @@ from orchestrator.run import run_scenario
 
 from support.scenarios import SCENARIOS
 
+# one worker runs all its tests, so its module fixture is made once
+pytestmark = pytest.mark.xdist_group("test_plot_labels")
+
 UNIT = re.compile(r"\S \[[^\]]+\]$")      # "<what> [<unit>]"
 
 

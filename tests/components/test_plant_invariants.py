@@ -11,7 +11,7 @@ from components.plant import mechanics as mech
 from components.plant.cartesian import CartesianIntegrator
 from components.plant.coordinates import CoordinateIntegrator
 from components.plant.params import PlantParams
-from components.plant.state import Inputs, to_bodies
+from components.plant.state import Inputs, to_bodies, to_coords
 
 from support.native_oracle import NativePlant
 from support.plant_cases import excited_state, smooth_inputs
@@ -123,13 +123,23 @@ def test_work_energy_balance_with_inputs_and_damping(cartesian):
     assert results[0] / results[1] > 3.0, results   # second-order quadrature: ~4x per halving
 
 
-def test_reduced_model_conserves_energy():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_reduced_model_conserves_energy(open_fmu, kernel):
+    """The inelastic model over 3 s: numpy's CoordinateIntegrator(reduced=True), or PlantReduced's C model,
+    which tests/fmus/test_native_plant_reduced.py holds to it to rounding."""
     p = PlantParams.paper()
-    it = CoordinateIntegrator(p, reduced=True, max_step=1e-3)
-    it.load(excited_state(p, seed=5))
-    E0 = energy(p, to_bodies(p, it.state()))
+    s0 = excited_state(p, seed=5)
+    if kernel == "numpy":
+        it = CoordinateIntegrator(p, reduced=True, max_step=1e-3)
+        it.load(s0)
+        coords = it.state
+    else:
+        it = NativePlant(open_fmu, p, max_step=1e-3, model="PlantReduced")
+        it.load(to_bodies(p, s0))
+        coords = lambda: to_coords(p, it.bodies())  # noqa: E731
+    E0 = energy(p, to_bodies(p, coords()))
     for _ in range(3000):
         it.step(Inputs.zero(p.n), H)
-    s = it.state()
+    s = coords()
     assert abs(energy(p, to_bodies(p, s)) - E0) < 1e-9 * abs(E0)
     assert np.allclose(s.l, p.L) and np.allclose(s.dl, 0.0)

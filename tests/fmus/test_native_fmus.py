@@ -22,26 +22,27 @@ from fmus.registry import FMUS
 
 from support.build import ROOT, Instance
 
-# one worker runs all its tests, so its module fixtures are made once
-pytestmark = pytest.mark.xdist_group("test_native_fmus")
-
 NAMES = tuple(FMUS)
 REFUSED = ('a native FMU computes with its compiled C model only; for kernel = "numpy" build the python flavour '
            "(python -m fmus.build --flavour python)")
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory) -> dict[str, Path]:
-    """Every native FMU, built by the CLI in a subprocess whose build cache (QUADLOAD_NATIVE_CACHE)
-    is a fresh folder: compiled now, nothing from an earlier build."""
-    base = tmp_path_factory.mktemp("native_fmus")
+def fmus(registered_fmus) -> dict[str, Path]:
+    """Every native FMU of the session's build."""
+    return {n: registered_fmus / f"{n}.fmu" for n in NAMES}
+
+
+def build_from_an_empty_cache(base: Path, names) -> dict[str, Path]:
+    """These native FMUs, built by the CLI in a subprocess whose build cache (QUADLOAD_NATIVE_CACHE) is a
+    fresh folder: compiled now, nothing from an earlier build."""
     env = {**os.environ, "QUADLOAD_NATIVE_CACHE": str(base / "cache" / "native")}
-    r = subprocess.run([sys.executable, "-m", "fmus.build", "--out", str(base / "out")], cwd=ROOT, env=env,
-                       capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "fmus.build", "--out", str(base / "out"), "--only", *names], cwd=ROOT,
+                       env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     # the build went through the fresh cache (fmus.native_build.fmu_cache: <cache>/../fmus)
-    assert sorted(p.name.split("_")[0] for p in (base / "cache" / "fmus").glob("*.fmu")) == sorted(NAMES)
-    return {n: base / "out" / f"{n}.fmu" for n in NAMES}
+    assert sorted(p.name.split("_")[0] for p in (base / "cache" / "fmus").glob("*.fmu")) == sorted(names)
+    return {n: base / "out" / f"{n}.fmu" for n in names}
 
 
 def entries(fmu: Path) -> dict[str, bytes]:
@@ -77,12 +78,15 @@ def test_needs_no_execution_tool_and_has_only_this_platforms_binary(fmus, name):
     assert binaries == [f"binaries/linux64/{name}{library_suffix()}"]
 
 
-def test_build_is_byte_reproducible(fmus, registered_fmus):
+# the Plant carries every kernel source and the largest generated layout; every model is slow (11 s of compiling)
+@pytest.mark.parametrize("names", [("Plant",), pytest.param(NAMES, marks=pytest.mark.slow, id="every model")],
+                         ids=lambda names: ",".join(names))
+def test_build_is_byte_reproducible(tmp_path, registered_fmus, names):
     """The session's build (from the ordinary cache: compiled by whichever earlier build of these
-    sources came first, in another process and folder) and this module's build from an empty cache
-    into another folder: the same bytes."""
-    for name in NAMES:
-        assert fmus[name].read_bytes() == (registered_fmus / f"{name}.fmu").read_bytes(), \
+    sources came first, in another process and folder) and a build from an empty cache into another
+    folder: the same bytes."""
+    for name, fresh in build_from_an_empty_cache(tmp_path, names).items():
+        assert fresh.read_bytes() == (registered_fmus / f"{name}.fmu").read_bytes(), \
             f"{name}: the build from an empty cache differs from the session's"
 
 

@@ -17,6 +17,9 @@ from orchestrator.run import run_scenario
 
 from support.scenarios import SCENARIOS
 
+# one worker runs all its tests, so its module fixture is made once
+pytestmark = pytest.mark.xdist_group("test_circle_scenario")
+
 CIRCLE = SCENARIOS / "circle_disturbed.toml"
 F_D, M_L, M_Q, N, G, L = 2.0, 2.0, 0.755, 4, 9.81, 1.0      # the scenario's disturbance, the plant's defaults
 USER_GAINS = dict(k_x=20.0, k_v=20.0, k_q=2500.0, k_omega=100.0)   # k_x = k_v = 20, the cable gains default

@@ -30,7 +30,8 @@ class Instance:
 
         md = read_model_description(path)
         self.vars = {v.name: v for v in md.modelVariables}
-        self.outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+        self.outputs = tuple(v.name for v in md.modelVariables if v.causality == "output")
+        self._references: dict[tuple, list[int]] = {}
         self.messages: list[tuple[int, str]] = []
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir),
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
@@ -47,9 +48,18 @@ class Instance:
         self.set_values(values)
 
     def set_values(self, values: dict):
+        """One fmi2Set call per run of values of one type, in the order given."""
+        run_type, refs, xs = None, [], []
         for name, x in values.items():
             v = self.vars[name]
-            getattr(self.fmu, f"set{v.type}")([v.valueReference], [x])
+            if v.type != run_type and refs:
+                getattr(self.fmu, f"set{run_type}")(refs, xs)
+                refs, xs = [], []
+            run_type = v.type
+            refs.append(v.valueReference)
+            xs.append(x)
+        if refs:
+            getattr(self.fmu, f"set{run_type}")(refs, xs)
 
     def get(self, *names):
         out = [getattr(self.fmu, f"get{self.vars[n].type}")([self.vars[n].valueReference])[0] for n in names]
@@ -62,7 +72,14 @@ class Instance:
         self.fmu.exitInitializationMode()
 
     def reals(self, names) -> list[float]:
-        return list(self.fmu.getReal([self.vars[n].valueReference for n in names]))
+        return list(self.fmu.getReal(self.references(tuple(names))))
+
+    def references(self, names: tuple) -> list[int]:
+        """The value references of `names`, looked up once per tuple of names."""
+        refs = self._references.get(names)
+        if refs is None:
+            refs = self._references[names] = [self.vars[n].valueReference for n in names]
+        return refs
 
     def close(self):
         self.fmu.freeInstance()

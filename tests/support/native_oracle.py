@@ -2,6 +2,8 @@
 oracle, an instance in Initialization Mode, and the messages a failed FMI call logged."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -95,8 +97,12 @@ class Fmu:
         self.outputs = inst.outputs
 
     def set(self, name, value):
-        kind = self.inst.vars[name].type
-        self.inst.set_values({name: {"Integer": int, "Boolean": bool, "String": str}.get(kind, float)(value)})
+        self.set_values({name: value})
+
+    def set_values(self, values: dict):
+        """Values by name, each converted to its variable's type, as the block's set converts them."""
+        kinds = {"Integer": int, "Boolean": bool, "String": str}
+        self.inst.set_values({name: kinds.get(self.inst.vars[name].type, float)(x) for name, x in values.items()})
 
     def get(self, name):
         return self.inst.get(name)
@@ -133,8 +139,9 @@ def plant_values(p) -> dict:
     return values
 
 
-def set_initial_state(block, s) -> None:
-    """A CoordState as the block's (or FMU's) init.* parameters."""
+def set_initial_state(block, s, lengths: bool = True) -> None:
+    """A CoordState as the block's (or FMU's) init.* parameters (without the cable lengths and their
+    rates for an inelastic model: lengths=False)."""
     from components.interface import mat, vec
     named = {"init.load.x": s.x_L, "init.load.v": s.v_L, "init.load.Omega": s.Omega_L}
     values = {k: x for name, a in named.items() for k, x in zip(vec(name), a)}
@@ -143,57 +150,78 @@ def set_initial_state(block, s) -> None:
         c = f"init.cable[{j + 1}]"
         values.update(zip(vec(f"{c}.q"), s.q[j]))
         values.update(zip(vec(f"{c}.omega"), s.omega[j]))
-        values.update({f"{c}.l": s.l[j], f"{c}.dl": s.dl[j]})
+        if lengths:
+            values.update({f"{c}.l": s.l[j], f"{c}.dl": s.dl[j]})
         values.update(zip(mat(f"init.quad[{j + 1}].R"), s.R_Q[j].ravel()))
         values.update(zip(vec(f"init.quad[{j + 1}].Omega"), s.Omega_Q[j]))
     for k, x in values.items():
         block.set(k, float(x))
 
 
+@functools.lru_cache(maxsize=None)
+def input_names(n: int) -> tuple[str, ...]:
+    """The Plant's inputs in the order of Inputs' arrays: f and M of each quadrotor, then F_d and M_d."""
+    from components.interface import vec
+    quads = [(f"quad[{j}].f", *vec(f"quad[{j}].M")) for j in range(1, n + 1)]
+    return tuple(x for q in quads for x in q) + tuple(vec("dist.F")) + tuple(vec("dist.M"))
+
+
 def set_inputs(block, u) -> None:
-    for j in range(len(u.f)):
-        block.set(f"quad[{j + 1}].f", float(u.f[j]))
-        for i in range(3):
-            block.set(f"quad[{j + 1}].M[{i + 1}]", float(u.M[j, i]))
-    for i in range(3):
-        block.set(f"dist.F[{i + 1}]", float(u.F_d[i]))
-        block.set(f"dist.M[{i + 1}]", float(u.M_d[i]))
+    """Inputs u as the block's (or FMU's) inputs: one call for all of them where the side takes one."""
+    values = np.concatenate([np.column_stack([u.f, u.M]).ravel(), u.F_d, u.M_d]).tolist()
+    named = dict(zip(input_names(len(u.f)), values))
+    if hasattr(block, "set_values"):
+        block.set_values(named)
+    else:
+        for k, x in named.items():
+            block.set(k, x)
+
+
+@functools.lru_cache(maxsize=None)
+def _body_names(n: int) -> tuple[tuple[str, ...], tuple[tuple[int, tuple[int, ...]], ...]]:
+    """The published names of a BodyState's arrays, and each array's (length, shape)."""
+    from components.interface import mat, vec
+    quads = [f"quad[{j}]" for j in range(1, n + 1)]
+    groups = [(vec("load.x"), (3,)), (vec("load.v"), (3,)), (mat("load.R"), (3, 3)), (vec("load.Omega"), (3,)),
+              ([x for q in quads for x in vec(f"{q}.x")], (n, 3)), ([x for q in quads for x in vec(f"{q}.v")], (n, 3)),
+              ([x for q in quads for x in mat(f"{q}.R")], (n, 3, 3)), ([x for q in quads for x in vec(f"{q}.Omega")], (n, 3))]
+    return tuple(x for names, _ in groups for x in names), tuple((len(names), shape) for names, shape in groups)
 
 
 def published_bodies(get, n: int):
-    """The BodyState a Plant publishes, from get(list of names) -> values."""
-    from components.interface import mat, vec
+    """The BodyState a Plant publishes, from get(tuple of names) -> values (one call)."""
     from components.plant.state import BodyState
-
-    def arr(names, shape):
-        return np.array(get(names), dtype=float).reshape(shape)
-
-    quads = [f"quad[{j}]" for j in range(1, n + 1)]
-    return BodyState(arr(vec("load.x"), 3), arr(vec("load.v"), 3), arr(mat("load.R"), (3, 3)), arr(vec("load.Omega"), 3),
-                     arr([x for q in quads for x in vec(f"{q}.x")], (n, 3)),
-                     arr([x for q in quads for x in vec(f"{q}.v")], (n, 3)),
-                     arr([x for q in quads for x in mat(f"{q}.R")], (n, 3, 3)),
-                     arr([x for q in quads for x in vec(f"{q}.Omega")], (n, 3)))
+    names, shapes = _body_names(n)
+    flat, arrays, start = np.array(get(names), dtype=float), [], 0
+    for size, shape in shapes:
+        arrays.append(flat[start:start + size].reshape(shape))
+        start += size
+    return BodyState(*arrays)
 
 
 class NativePlant:
     """The Plant's C model (its cached native FMU, in this process) with the calls of a
     CartesianIntegrator: load(BodyState), step(Inputs, h), bodies() (from the published outputs),
     order (the automatic choice as cartesian.py makes it, which the C model makes alike:
-    tests/fmus/test_native_plant.py). The label of what it runs is `kernel`."""
+    tests/fmus/test_native_plant.py). The label of what it runs is `kernel`. With model =
+    "PlantReduced", the inelastic model (the CoordinateIntegrator(reduced=True) of the numpy side):
+    it has no cable law and one integrator, so p's cable values and `order` are not its to take."""
     kernel = "native"
+    NOT_REDUCED = ("cable.k", "cable.c", "cable.tension_only", "integrator.order")
 
-    def __init__(self, open_fmu, p, order: int = 0, max_step: float = 1e-3):
+    def __init__(self, open_fmu, p, order: int = 0, max_step: float = 1e-3, model: str = "Plant"):
         from components.plant.cartesian import CartesianIntegrator
-        self.p, self.t = p, 0.0
-        self.order = CartesianIntegrator(p, order=order, max_step=max_step).order
-        self.fmu = plant_fmu(open_fmu, p.n)
-        for k, v in {**plant_values(p), "integrator.order": order, "integrator.max_step": max_step}.items():
-            self.fmu.set(k, v)
+        from fmus.native_build import cached_build
+        from fmus.registry import model_name
+        self.p, self.t, self.reduced = p, 0.0, model == "PlantReduced"
+        self.order = None if self.reduced else CartesianIntegrator(p, order=order, max_step=max_step).order
+        self.fmu = Fmu(open_fmu(cached_build(model_name(model, p.n)), "native"))
+        values = {**plant_values(p), "integrator.order": order, "integrator.max_step": max_step}
+        self.fmu.set_values({k: v for k, v in values.items() if not (self.reduced and k in self.NOT_REDUCED)})
 
     def load(self, b) -> None:
         from components.plant.state import to_coords
-        set_initial_state(self.fmu, to_coords(self.p, b))
+        set_initial_state(self.fmu, to_coords(self.p, b), lengths=not self.reduced)
         self.fmu.initialize(0.0)
 
     def step(self, u, h: float) -> None:
