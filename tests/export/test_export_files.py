@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.ssp.ssd import read_ssd
-from fmpy.validation import validate_fmu
 
 from fmus.description import START_VALUES, xml_value
 from fmus.registry import FMUS
@@ -21,6 +20,7 @@ from orchestrator.timebase import to_seconds
 
 from support.export import PLANT_SPRING, write_scenario
 from support.scenarios import LOOP, SCENARIOS, scenario_files
+from support.validation import validate
 
 SSD = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
        "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -57,7 +57,7 @@ def test_cli_writes_copies_osp_and_ssp(registered_fmus, quadload, tmp_path):
 def test_every_copy_validates_and_simulates_from_the_export_folder(registered_fmus, tmp_path, plant_spring, path):
     export = export_scenario(path or plant_spring, tmp_path / "export", [], registered_fmus)
     for copy in sorted(set(export.fmus.values())):
-        assert validate_fmu(str(copy)) == [], copy.name
+        assert validate(copy) == [], copy.name
         users = [i for i in export.structure.instances if export.fmus[i.name] == copy]
         starts = {v.name: v.start for v in read_model_description(str(copy)).modelVariables}
         for name, value in users[0].values.items():

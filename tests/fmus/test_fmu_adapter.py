@@ -16,13 +16,13 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Fatal
-from fmpy.validation import validate_fmu
 
 from components.toys import Gain, Integrator
 from fmus import state_codec
 from fmus import python_build as build
 
 from support.build import ROOT, TOYS, build_fmus
+from support.validation import validate
 
 STEP = 0.01
 
@@ -40,7 +40,7 @@ def u_signal(k: int) -> float:
 
 @pytest.mark.parametrize("name", TOYS)
 def test_fmpy_validate_finds_no_problem(toy_fmus, name):
-    assert validate_fmu(str(toy_fmus[name])) == []
+    assert validate(toy_fmus[name]) == []
 
 
 def test_model_description_carries_units_structure_and_experiment(toy_fmus):

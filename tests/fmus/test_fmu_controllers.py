@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.validation import validate_fmu
 
 from fmus import registry
 
 from support.build import CONTROLLERS, build_fmus
+from support.validation import validate
 
 H, STEPS = 2e-3, 150
 
@@ -49,7 +49,7 @@ def inputs_of(iface, row, k):
 
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_fmpy_validate_finds_no_problem_and_units_are_declared(controller_fmus, name):
-    assert validate_fmu(str(controller_fmus[name])) == []
+    assert validate(controller_fmus[name]) == []
     md = read_model_description(str(controller_fmus[name]))
     reals = [v for v in md.modelVariables if v.type == "Real"]
     assert md.unitDefinitions and all(v.declaredType is not None or v.unit is not None for v in reals

@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from fmpy.validation import validate_fmu
 
 from fmus import registry
 
 from support.build import PLANTS
+from support.validation import validate
 
 H, STEPS = 1e-3, 200
 
@@ -59,7 +59,7 @@ def start(inst, block):
 
 @pytest.mark.parametrize("name", PLANTS)
 def test_fmpy_validate_finds_no_problem(plant_fmus, name):
-    assert validate_fmu(str(plant_fmus[name])) == []
+    assert validate(plant_fmus[name]) == []
 
 
 @pytest.mark.parametrize("name", ["PlantReduced"])

@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
-from fmpy.validation import validate_fmu
 
 from fmus.registry import FMUS
 from orchestrator.run import run_scenario
 
 from support.build import ROOT
 from support.scenarios import SCENARIOS
+from support.validation import validate
 
 # one worker runs all its tests, so its module fixtures are made once
 pytestmark = pytest.mark.xdist_group("test_fmu_python_flavour")
@@ -70,7 +70,7 @@ def built(fmus: dict, name: str):
 @pytest.mark.parametrize("name", FMUS)
 def test_every_registered_fmu_builds_and_validates(python_fmus, name):
     fmu = built(python_fmus, name)
-    assert validate_fmu(str(fmu)) == []
+    assert validate(fmu) == []
     md = read_model_description(str(fmu))
     assert md.coSimulation.modelIdentifier == name and md.coSimulation.needsExecutionTool is True
 

@@ -15,12 +15,12 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
-from fmpy.validation import validate_fmu
 
 from fmus.native_build import library_suffix, platform_folder
 from fmus.registry import FMUS
 
 from support.build import ROOT, Instance
+from support.validation import validate
 
 NAMES = tuple(FMUS)
 REFUSED = ('a native FMU computes with its compiled C model only; for kernel = "numpy" build the python flavour '
@@ -52,7 +52,7 @@ def entries(fmu: Path) -> dict[str, bytes]:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_fmpy_validate_finds_no_problem(fmus, name):
-    assert validate_fmu(str(fmus[name])) == []
+    assert validate(fmus[name]) == []
 
 
 @pytest.mark.parametrize("name", NAMES)
