@@ -9,16 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components.manifold import orthonormality_error, tangent_part
+from components.manifold import orthonormality_error
 from components.plant.block import ElasticPlant, ReducedPlant
 from components.plant.cartesian import CartesianIntegrator
-from components.plant.coordinates import _FIELDS as COORD_FIELDS  # the ODE itself, for scipy's integrator
-from components.plant.coordinates import _derivative as coordinates_derivative
 from components.plant.coordinates import CoordinateIntegrator, prop1_accelerations, reduced_accelerations
 from components.plant.params import PlantParams, cable_from_eps
-from components.plant.state import CoordState, Inputs, to_bodies, to_coords
+from components.plant.state import to_bodies
 from components.interface import vec
 
+from support.formulations import FULL, INPUT_HOLD, SHORT_WINDOW, WINDOWS, case, dop853_states, flat, golden_states
 from support.native_oracle import NativePlant, plant_fmu, published_bodies
 from support.plant_cases import excited_state, random_inputs, smooth_inputs
 
@@ -28,47 +27,24 @@ pytestmark = pytest.mark.xdist_group("test_plant_formulations")
 H = 1e-3
 
 
-# The coordinates formulation's ODE (coordinates._derivative, in the embedding space, where it keeps
-# R on SO(3), q on S^2 and omega tangent by itself) integrated by scipy's DOP853 at rtol = atol = 1e-12:
-# measured against rtol 1e-13 and against this module's RK4 at 1e-4 s it is within 5e-12 after 2 s,
-# 200x inside the 1e-9 bound, so any deviation beyond it is the implementation's.
-FORMULATION_P = dict(k=1e3, c=5.0)
-INPUT_HOLD = 1e-2            # inputs change every 10 ms
-SHORT_WINDOW = 10            # intervals (0.1 s): the numpy implementations by default, the full 2 s with -m slow
-FULL = 200                   # intervals: 2 s
-
-
-def _flat(s: CoordState) -> np.ndarray:
-    return np.concatenate([np.ravel(getattr(s, f)) for f in COORD_FIELDS])
-
-
-def _unflat(y: np.ndarray, like: CoordState) -> CoordState:
-    parts, i = [], 0
-    for f in COORD_FIELDS:
-        shape = np.shape(getattr(like, f))
-        n = int(np.prod(shape))
-        parts.append(y[i:i + n].reshape(shape))
-        i += n
-    return CoordState(*parts)
-
-
 @pytest.fixture(scope="module")
 def formulation_case():
-    """(p, s0, the inputs of each interval, the oracle's state after each interval (index 0: s0))."""
-    from scipy.integrate import solve_ivp
-    p = PlantParams.paper(**FORMULATION_P)
-    s0 = excited_state(p, seed=2)
-    s0.omega = tangent_part(s0.q, s0.omega)
-    rng = np.random.default_rng(7)
-    inputs = [random_inputs(p, rng) for _ in range(FULL)]
-    y, states = _flat(s0), [s0]
-    for i, u in enumerate(inputs):
-        r = solve_ivp(lambda t, z: _flat(coordinates_derivative(p, _unflat(z, s0), u, False)[0]),
-                      (i * INPUT_HOLD, (i + 1) * INPUT_HOLD), y, method="DOP853", rtol=1e-12, atol=1e-12)
-        assert r.success, r.message
-        y = r.y[:, -1]
-        states.append(_unflat(y, s0))
-    return p, s0, inputs, states
+    """(p, s0, the inputs of each interval, the oracle's state at the end of each window): the oracle's
+    DOP853 run as tests/golden/formulations_dop853.json holds it (test_the_golden_states_are_dop853s_now
+    integrates it again, slow)."""
+    p, s0, inputs = case()
+    return p, s0, inputs, golden_states()
+
+
+@pytest.mark.slow
+def test_the_golden_states_are_dop853s_now():
+    """The file against the oracle run now. The same scipy gives the same bits; another release may differ
+    by its rounding, which stays within the oracle's 5e-12 accuracy (both runs within it: 1e-11)."""
+    now, stored = dop853_states(), golden_states()
+    assert sorted(now) == sorted(stored) == sorted(WINDOWS)
+    for k in WINDOWS:
+        a, b = flat(now[k]), flat(stored[k])
+        assert np.max(np.abs(a - b)) <= 1e-11 * max(1.0, np.max(np.abs(b))), k
 
 
 IMPLEMENTATIONS = [
@@ -149,7 +125,8 @@ EPS = (0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
 def eps_runs(open_fmu_module):
     open_fmu = open_fmu_module
     steps = 1000
-    reduced, _ = drive(ReducedPlant(), steps, {})
+    # the inelastic model's C model, which tests/fmus/test_native_plant_reduced.py holds to ReducedPlant to rounding
+    reduced, _ = drive(plant_fmu(open_fmu, model="PlantReduced"), steps, {})
     runs = {}
     for eps in EPS:
         k, c = cable_from_eps(eps)

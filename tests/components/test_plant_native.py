@@ -12,7 +12,7 @@ rates, inherit it. So one step may differ by C EPS (1 + KAPPA) of each output fa
 (the family: all load.a[i], all cable[j].tension, ...), and N steps, while the dynamics do not
 amplify errors exponentially, by at most N + 1 times that (errors add, at most linearly).
 C = 16: the measured maximum of deviation / (EPS (1 + KAPPA) (N + 1)) over these cases is 14.7
-(first step) and 0.26 (300 steps). Undamped slack cables are the exception: their snapping taut
+(first step), 0.28 (100 steps) and 0.21 (300 steps, two starts). Undamped slack cables are the exception: their snapping taut
 amplifies any rounding exponentially (e-folding in ~20 ms at eps = 0.001), so there the kernels are
 held to the reference's own sensitivity instead (test_undamped_slack_cables_diverge_no_faster_than_rounding_does).
 """
@@ -114,14 +114,17 @@ def test_first_step_from_random_states_matches_numpy(open_fmu, case):
             np.testing.assert_array_equal(A[:, families(a)["quad.R"]], B[:, families(a)["quad.R"]])
 
 
-# a second random start per case is slow: the first already holds every case to the bound, and the
-# first-step test above holds 8 starts per case
-@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)], ids=lambda s: f"seed{s}")
+# the numpy reference on a short window by default: 100 steps from one random start per case (the
+# first-step test above holds 8 starts per case); 300 steps from two starts with -m slow
+WINDOWS = [pytest.param(100, (0,), id="100-steps"), pytest.param(300, (0, 1), id="300-steps", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("steps, seeds", WINDOWS)
 @pytest.mark.parametrize("case", CASES, ids=label)
-def test_300_steps_match_numpy(open_fmu, case, seed):
-    for seed, A, B, a, b, p in case_runs(open_fmu, case, [seed], 300):
+def test_many_steps_match_numpy(open_fmu, case, steps, seeds):
+    for seed, A, B, a, b, p in case_runs(open_fmu, case, seeds, steps):
         d, name = deviation(A, B, a, p)
-        assert d <= C * 301, (seed, name, d)
+        assert d <= C * (steps + 1), (seed, name, d)
 
 
 def test_slack_cables_with_dampers_re_solve_like_numpy(open_fmu):

@@ -1,5 +1,5 @@
-"""Writes the golden files of tests/golden/ from the numpy reference, on purpose only: run it after a
-change to the reference's numbers that the tests' live runs (-m slow) have confirmed.
+"""Writes the golden files of tests/golden/ from the numpy reference and the formulations' DOP853 oracle,
+on purpose only: run it after a change to their numbers that the tests' live runs (-m slow) have confirmed.
 
     .venv/bin/python tests/golden/regenerate.py
 
@@ -14,6 +14,7 @@ from pathlib import Path
 TESTS = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(TESTS.parent), str(TESTS)]  # this checkout's packages and the tests' modules
 
+from support.formulations import GOLDEN as FORMULATIONS_GOLDEN, write_golden as write_formulations
 from support.undamped import UNDAMPED_GOLDEN, UNDAMPED_SEEDS, undamped_runs
 
 
@@ -26,5 +27,11 @@ def undamped_slack() -> None:
     print(f"wrote {UNDAMPED_GOLDEN.relative_to(TESTS.parent)}")
 
 
+def formulations() -> None:
+    write_formulations()
+    print(f"wrote {FORMULATIONS_GOLDEN.relative_to(TESTS.parent)}")
+
+
 if __name__ == "__main__":
     undamped_slack()
+    formulations()

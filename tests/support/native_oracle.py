@@ -120,11 +120,11 @@ class Fmu:
         return [text for status, text in self.inst.messages if status == 1]
 
 
-def plant_fmu(open_fmu, n: int = 4, name: str = "native") -> Fmu:
-    """An instance of the cached native Plant FMU for n quadrotors (fmus/native_build.py)."""
+def plant_fmu(open_fmu, n: int = 4, name: str = "native", model: str = "Plant") -> Fmu:
+    """An instance of the cached native Plant (or PlantReduced) FMU for n quadrotors (fmus/native_build.py)."""
     from fmus.native_build import cached_build
     from fmus.registry import model_name
-    return Fmu(open_fmu(cached_build(model_name("Plant", n)), name))
+    return Fmu(open_fmu(cached_build(model_name(model, n)), name))
 
 
 def plant_values(p) -> dict:
@@ -211,11 +211,9 @@ class NativePlant:
 
     def __init__(self, open_fmu, p, order: int = 0, max_step: float = 1e-3, model: str = "Plant"):
         from components.plant.cartesian import CartesianIntegrator
-        from fmus.native_build import cached_build
-        from fmus.registry import model_name
         self.p, self.t, self.reduced = p, 0.0, model == "PlantReduced"
         self.order = None if self.reduced else CartesianIntegrator(p, order=order, max_step=max_step).order
-        self.fmu = Fmu(open_fmu(cached_build(model_name(model, p.n)), "native"))
+        self.fmu = plant_fmu(open_fmu, p.n, model=model)
         values = {**plant_values(p), "integrator.order": order, "integrator.max_step": max_step}
         self.fmu.set_values({k: v for k, v in values.items() if not (self.reduced and k in self.NOT_REDUCED)})
 
