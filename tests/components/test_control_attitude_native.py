@@ -30,15 +30,18 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from components.control.attitude import AttitudeController
 from components.interface import vec
 from components.manifold import expm_so3
 from fmus.state_codec import decode, encode
 
-from support.attitude import COND_MAX, HOVER, conditioning, controller, feed, heading, memories, outputs, rotation_angle, run, sequence
+from support.attitude import (COND_MAX, HOVER, conditioning, controller, feed, heading, memories, outputs, reference_run,
+                              rotation_angle)
 
 
+@pytest.mark.xdist_group("attitude_sequences")
 def test_random_sequences_take_every_branch():
     """The 120 seeded sequences of 60 events that test_native_attitude_controller.py holds the C model to
     the block on, the limits on or off, tau_d 0 or not (module docstring: tolerances, measured maxima,
@@ -47,8 +50,7 @@ def test_random_sequences_take_every_branch():
                                                    "again", "tau_d = 0", "samples = 3", "fallback heading",
                                                    "small angle"), 0)
     for seed in range(120):
-        params, events = sequence(seed)
-        _, ref = run("numpy", params, events)
+        params, events, ref = reference_run(seed)
         if max(conditioning(*m, heading(params))[1] for _, m, *_ in ref) > COND_MAX:
             left_out += 1
             continue

@@ -79,6 +79,9 @@ def test_cartesian_momentum_conserved_to_round_off(cartesian):
 
 
 def test_coordinates_momentum_within_1e8_falling_at_rk4_order():
+    """The coordinates formulation (numpy only: the independent one) over 0.1 s. Its momentum error is made
+    in the first tens of ms and stays: measured 4.401e-9 and 2.602e-10 (order 4.08) after 100 steps, the
+    same to four digits after 250."""
     p = PlantParams.paper(g=0.0)
     s0 = excited_state(p, seed=3)
     b0 = to_bodies(p, s0)
@@ -87,7 +90,7 @@ def test_coordinates_momentum_within_1e8_falling_at_rk4_order():
     for max_step in (2.5e-4, 1.25e-4):
         it = CoordinateIntegrator(p, reduced=False, max_step=max_step)
         it.load(s0)
-        for _ in range(250):
+        for _ in range(100):
             it.step(Inputs.zero(p.n), H)
         b = to_bodies(p, it.state())
         errs.append(max(np.linalg.norm(mech.linear_momentum(p, b) - P0) / np.linalg.norm(P0),
@@ -97,10 +100,11 @@ def test_coordinates_momentum_within_1e8_falling_at_rk4_order():
 
 
 def test_work_energy_balance_with_inputs_and_damping(cartesian):
-    """E(T) - E(0) = integral of input power - integral of damper loss (trapezoid, O(h^2))."""
+    """E(T) - E(0) = integral of input power - integral of damper loss (trapezoid, O(h^2)). Measured:
+    1.09e-7 and 2.72e-8 of the power scale at h = 4e-4 and 2e-4 s (6.8e-9 at 1e-4: the ratio stays 4.0)."""
     p = PlantParams.paper(k=1e3, c=20.0)
     results = []
-    for h in (2e-4, 1e-4):
+    for h in (4e-4, 2e-4):
         it = cartesian("native", p, 4, h)
         it.load(to_bodies(p, excited_state(p, seed=4)))
         b = it.bodies()

@@ -19,8 +19,11 @@ from components.manifold import MANIFOLD_TOL, expm_so3
 from support.native_oracle import (assert_numpy_refused, assert_refused_alike, assert_state_reruns, fmu_error,
                                    native_fixtures, oracle)
 from support.attitude import (COND_MAX, HOVER, OFF, OUTPUTS, ROTATION_FLAG_TOL, TOL, conditioning, deviations,
-                              heading, memories, scaled, sequence)
+                              heading, memories, reference_run, scaled, sequence)
 from support.attitude import run as run_numpy
+
+# the random sequences' numpy runs are made once per worker (support.attitude.reference_run)
+pytestmark = pytest.mark.xdist_group("attitude_sequences")
 
 NAME = "AttitudeController"
 FMI_WARNING = 1
@@ -121,9 +124,8 @@ def test_random_sequences_equal_the_blocks(native, first):
     that file (the block's memories give the conditioning)."""
     worst = {}
     for seed in range(first, first + 10):
-        params, events = sequence(seed)
+        params, events, want = reference_run(seed)
         got = run(native(0.0, **params), events)
-        _, want = run_numpy("numpy", params, events)
         if max(conditioning(*m, heading(params))[1] for _, m, *_ in want) > COND_MAX:
             continue
         mine = [(out, *rest) for out, (_, *rest) in zip(got, want)]

@@ -2,6 +2,8 @@
 conditioning (components/test_control_attitude_native.py explains the bound)."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from components.control.attitude import PARALLEL_TOL, AttitudeController
@@ -99,6 +101,16 @@ def run(kernel: str, params: dict, events, t0: float = 0.0):
             t, dt_min = t + h, min(dt_min, h)
         seen.append((outputs(b), memories(b), dt_min, u, Om))
     return b, seen
+
+
+@functools.lru_cache(maxsize=None)
+def reference_run(seed: int) -> tuple:
+    """(params, events, what run("numpy", ...) saw) for sequence(seed), made once per process: the branch
+    census (components/test_control_attitude_native.py) and the C model's comparison with the block
+    (fmus/test_native_attitude_controller.py) read the same runs, which xdist_group("attitude_sequences")
+    keeps on one worker. Read-only."""
+    params, events = sequence(seed)
+    return params, events, run("numpy", params, events)[1]
 
 
 def rotation_angle(before: dict, mem: dict) -> float:
