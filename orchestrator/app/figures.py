@@ -43,15 +43,28 @@ def _stacked(plt, t, top, bottom, ncol=1):
     return fig
 
 
+ERRORS, TENSION, THRUST = "ctrl.ctrl.e_x[{}]", "plant.cable[{}].tension", "plant.quad[{}].f"
+
+
+def _any_figure(columns) -> bool:
+    """Whether the signals of at least one figure below were recorded: a run without them (a toy loop)
+    does not load matplotlib, about 1 s of a short run."""
+    def recorded(template):
+        return template.format(1) in columns
+    return (recorded(LOAD) and recorded(REF)) or any(recorded(t) for t in (ERRORS, TENSION, THRUST))
+
+
 def paper_figures(results: Path, claim=None, on_warning=None) -> list[Path]:
     """The figures written (each whole, through a temporary name); claim(name), if given, hears of
     each before it is written."""
+    folder = Path(results)
+    columns, data = read_results(folder, on_warning)
+    if not _any_figure(columns):
+        return []
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    folder = Path(results)
-    columns, data = read_results(folder, on_warning)
     t = data[:, 0]
     written = []
 
@@ -93,21 +106,21 @@ def paper_figures(results: Path, claim=None, on_warning=None) -> list[Path]:
             ax.set_aspect("equal", adjustable="datalim")
             ax.grid(alpha=0.3)
         save(fig, "trajectory3d.png")
-    ex, eR = _all(columns, data, "ctrl.ctrl.e_x[{}]", 3), _all(columns, data, "ctrl.ctrl.e_R[{}]", 3)
+    ex, eR = _all(columns, data, ERRORS, 3), _all(columns, data, "ctrl.ctrl.e_R[{}]", 3)
     if ex:
         save(_stacked(plt, t, (ex, [f"e_x {a}" for a in AXES], "position error [m]"),
                       eR and (eR, [f"e_R {k}" for k in (1, 2, 3)], "attitude error [1]")), "errors.png")
-    n = _count(columns, "plant.cable[{}].tension")
+    n = _count(columns, TENSION)
     if n:
-        T = _all(columns, data, "plant.cable[{}].tension", n)
+        T = _all(columns, data, TENSION, n)
         lengths = _all(columns, data, "plant.cable[{}].l", n)
         cables = [f"cable {j + 1}" for j in range(n)]
         save(_stacked(plt, t, (T, cables, "tension [N]"), lengths and (lengths, cables, "length [m]"), ncol=n),
              "cables.png")
-    n = _count(columns, "plant.quad[{}].f")
+    n = _count(columns, THRUST)
     if n:
         fig, ax = plt.subplots(figsize=(7, 3))
-        for j, f in enumerate(_all(columns, data, "plant.quad[{}].f", n)):
+        for j, f in enumerate(_all(columns, data, THRUST, n)):
             ax.plot(t, f, lw=1, label=f"quadrotor {j + 1}")
         ax.set_ylabel("thrust [N]")
         ax.set_xlabel("time [s]")

@@ -1,6 +1,8 @@
 """A run's folder gets the paper's figures (PNG), for the signals that were recorded."""
 from __future__ import annotations
 
+import sys
+
 from orchestrator.app.figures import paper_figures
 from orchestrator.run import run_scenario
 
@@ -16,3 +18,14 @@ def test_paper_figures_are_written_for_the_recorded_signals(tmp_path, registered
     hover = run_scenario(SCENARIOS / "plant_hover.toml", tmp_path / "hover", ["stop_time=0.1"], "direct",
                          registered_fmus)
     assert "tracking.png" not in {p.name for p in paper_figures(hover.folder)}   # no reference recorded
+
+
+def test_a_run_without_any_figures_signals_does_not_load_matplotlib(tmp_path, monkeypatch):
+    """The toy loop records no signal of a paper figure: no figure, and matplotlib is not imported (an
+    import of it fails here)."""
+    r = run_scenario(SCENARIOS / "toy_loop.toml", tmp_path / "toy", ["stop_time=0.1"], "direct")
+    assert r.status == "ok", r.error
+    for name in ("matplotlib", "matplotlib.pyplot"):
+        monkeypatch.setitem(sys.modules, name, None)
+    assert paper_figures(r.folder) == []
+    assert sorted(p.name for p in r.folder.iterdir()) == ["results.csv", "summary.json"]
