@@ -29,9 +29,10 @@ def _run(args) -> int:
         print(("\r\033[K" if show else "") + f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
 
     with stop_requests() as stop:
+        # with --report the report draws the figures (once), beside its animation
         result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
                               observers=[ProgressBar()] if show else [], on_warning=warn, on_notice=_note,
-                              stop=stop, then=_figures, verbose=args.verbose)
+                              stop=stop, then=None if args.report else _figures, verbose=args.verbose)
     if result.status == "interrupted":
         print(f"{PROG}: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
         return exit_status(result.signal)

@@ -94,10 +94,13 @@ def test_run_with_report_writes_it_at_the_end(tmp_path):
     assert out.strip().splitlines()[-1] == str(folder / "report.html")
     page = (folder / "report.html").read_text(encoding="utf-8")
     assert set(figure_images(page)) == {"tracking", "trajectory3d", "errors", "cables", "thrusts", "animation"}
-    # the report and its animation are the run's own files: a rerun into the folder removes them
+    # the report and its animation are the run's own files: a rerun into the folder removes them (a toy
+    # run: the run before's files go whatever the new run writes)
     files = json.loads((folder / "summary.json").read_text())["files"]
     assert {"animation.gif", "report.html"} <= set(files)
-    rc, _, err = cli("run", SCENARIOS / "paper_nominal.toml", "--backend", "direct", "--set", "stop_time=0.1",
+    figures = {f"{name}.png" for name in ("tracking", "trajectory3d", "errors", "cables", "thrusts")}
+    assert figures <= set(files) and all((folder / f).is_file() for f in figures)   # drawn once, by the report
+    rc, _, err = cli("run", SCENARIOS / "toy_loop.toml", "--backend", "direct", "--set", "stop_time=0.1",
                      "--out", folder)
     assert rc == 0, err
     assert not (folder / "report.html").exists() and not (folder / "animation.gif").exists()
