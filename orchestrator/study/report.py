@@ -13,7 +13,7 @@ from .. import atomic
 from ..lock import folder_lock
 from .analysis import Section, analyse, check_study, fmt
 from .sweep import load_sweep
-from .sweep_run import check_cases, run_sweep
+from .sweep_run import check_cases, executor, run_sweep
 
 REPORT = "report.md"
 
@@ -142,15 +142,16 @@ def _write_study(sweeps, out: Path, workers, scheduler, fmu_dir, on_progress, co
         head += ["Reproduce with (the FMUs built first: `python -m fmus.build --out build/fmus`; see docs/study.md):",
                  "", "```", command, "```", ""]
     summary, parts = ["## Summary", ""], []
-    for sw in sweeps:
-        results = run_sweep(sw, out / sw.name, workers, scheduler, fmu_dir,
-                            (lambda *a, n=sw.name: on_progress(n, *a)) if on_progress else None, check=False,
-                            on_notice=on_notice)
-        section = analyse(sw, results)
-        _figure(section, out / f"{sw.name}.png")
-        _table(section, out / f"{sw.name}.csv")
-        summary += [f"- {section.title}: " + " ".join(section.findings)]
-        parts.append(_markdown(section, f"{sw.name}.png", f"{sw.name}.csv"))
-        # what is done so far survives an interruption
-        atomic.write_text(out / REPORT, "\n".join(head + summary + [""] + parts))
+    with executor(workers, scheduler) as pool:  # one for all sweeps: its workers start once, when first needed
+        for sw in sweeps:
+            results = run_sweep(sw, out / sw.name, workers, scheduler, fmu_dir,
+                                (lambda *a, n=sw.name: on_progress(n, *a)) if on_progress else None, check=False,
+                                on_notice=on_notice, pool=pool)
+            section = analyse(sw, results)
+            _figure(section, out / f"{sw.name}.png")
+            _table(section, out / f"{sw.name}.csv")
+            summary += [f"- {section.title}: " + " ".join(section.findings)]
+            parts.append(_markdown(section, f"{sw.name}.png", f"{sw.name}.csv"))
+            # what is done so far survives an interruption
+            atomic.write_text(out / REPORT, "\n".join(head + summary + [""] + parts))
     return out / REPORT

@@ -127,19 +127,23 @@ def check_cases(sweep: Sweep, fmu_dir: Path | None = None) -> None:
 
 
 def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: str | None = None,
-              fmu_dir: Path | None = None, on_progress=None, check: bool = True, on_notice=None) -> list[CaseResult]:
+              fmu_dir: Path | None = None, on_progress=None, check: bool = True, on_notice=None,
+              pool=None) -> list[CaseResult]:
     """Run the cases of `sweep` not yet finished in out/cases/; results in the sweep's case order.
 
     on_progress(done, total, failed, wall_seconds) is called after each case (reused ones first);
     check=False skips checking the cases' scenarios (the caller did); on_notice(text) hears of a
-    stale lock taken over and of case folders whose run did not finish."""
+    stale lock taken over and of case folders whose run did not finish. pool: an executor() to run the
+    cases in, kept open by the caller (a study runs all its sweeps in one, so its worker processes start
+    once); without it one is made from `workers` and `scheduler` for this sweep."""
     if check:
         check_cases(sweep, fmu_dir)
     with folder_lock(out, "sweep", on_notice):
-        return _run_cases(sweep, Path(out), workers, scheduler, fmu_dir, on_progress, on_notice)
+        return _run_cases(sweep, Path(out), workers, scheduler, fmu_dir, on_progress, on_notice, pool)
 
 
-def _run_cases(sweep: Sweep, out: Path, workers, scheduler, fmu_dir, on_progress, on_notice) -> list[CaseResult]:
+def _run_cases(sweep: Sweep, out: Path, workers, scheduler, fmu_dir, on_progress, on_notice,
+               pool) -> list[CaseResult]:
     root = out / "cases"
     root.mkdir(parents=True, exist_ok=True)
     results: dict[str, CaseResult] = {}
@@ -157,7 +161,7 @@ def _run_cases(sweep: Sweep, out: Path, workers, scheduler, fmu_dir, on_progress
     progress()
     todo = [c for c in sweep.cases if c.name not in results]
     if todo:
-        with executor(workers, scheduler) as ex:
+        with contextlib.nullcontext(pool) if pool is not None else executor(workers, scheduler) as ex:
             futures = {ex.submit(run_case, str(sweep.base), c.assignments, sweep.backend,
                                  str(fmu_dir) if fmu_dir else None): c for c in todo}
             for f in cf.as_completed(futures):

@@ -131,3 +131,26 @@ def test_trend_states_a_growing_bound_as_growing_and_the_title_key_names_the_rep
     assert (f"ultimate bound (max |error| after 0.5 s): {fmt(0.5 * bound)} m at integrator.x0 = 0.5 to "
             f"{fmt(4.0 * bound)} m at integrator.x0 = 4 (grows); log-log slope 1.00.") in text
     assert "the bound grows at every step of the axis." in text and "shrink" not in text
+
+
+def test_a_study_runs_all_its_sweeps_in_one_pool_of_workers(tmp_path, monkeypatch):
+    """Two sweeps, two spawned workers: the workers start once for the study (each spawn imports the
+    project again), not once per sweep; the sweeps' cases all run in them."""
+    import multiprocessing
+    import orchestrator.study.sweep_run as sweep_run
+    started = []
+    real = multiprocessing.get_context("spawn").Process.start
+
+    def start(process):
+        started.append(process.name)
+        return real(process)
+    monkeypatch.setattr(multiprocessing.get_context("spawn").Process, "start", start)
+    monkeypatch.setattr(sweep_run, "executor", lambda *a, **k: pytest.fail("a sweep made its own pool"))
+    sweeps = []
+    for name, axis in (("a", "integrator.x0"), ("b", "gain.k")):
+        sweeps.append(tmp_path / f"{name}.toml")
+        sweeps[-1].write_text(f'base = "{SCENARIOS / "toy_loop.toml"}"\nbackend = "direct"\n[grid]\n"{axis}" = [1.0, 2.0]\n'
+                              f'[study]\nkind = "trend"\naxis = "{axis}"\nerror = "integrator.x"\nafter = 0.5\n')
+    text = study(sweeps, tmp_path / "out", workers=2).read_text()
+    assert "Sweep `a.toml`" in text and "Sweep `b.toml`" in text
+    assert 1 <= len(started) <= 2, started   # on demand, at most `workers`, and none again for the second sweep
