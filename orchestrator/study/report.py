@@ -13,7 +13,7 @@ from .. import atomic
 from ..lock import folder_lock
 from .analysis import Section, analyse, check_study, fmt
 from .sweep import load_sweep
-from .sweep_run import check_cases, executor, run_sweep
+from .sweep_run import check_cases, run_sweep, shared_executor
 
 REPORT = "report.md"
 
@@ -142,7 +142,7 @@ def _write_study(sweeps, out: Path, workers, scheduler, fmu_dir, on_progress, co
         head += ["Reproduce with (the FMUs built first: `python -m fmus.build --out build/fmus`; see docs/study.md):",
                  "", "```", command, "```", ""]
     summary, parts = ["## Summary", ""], []
-    with executor(workers, scheduler) as pool:  # one for all sweeps: its workers start once, when first needed
+    with shared_executor(workers, scheduler) as pool:
         for sw in sweeps:
             results = run_sweep(sw, out / sw.name, workers, scheduler, fmu_dir,
                                 (lambda *a, n=sw.name: on_progress(n, *a)) if on_progress else None, check=False,

@@ -116,6 +116,21 @@ def executor(workers: int | None = None, scheduler: str | None = None):
     pool.shutdown(wait=True)
 
 
+@contextlib.contextmanager
+def shared_executor(workers: int | None = None, scheduler: str | None = None):
+    """pool() -> executor(workers, scheduler), made at the first call and kept until the context ends:
+    the sweeps of a study run in one (its worker processes start once), and a study whose cases are
+    all reused starts none, nor reaches for a Dask scheduler."""
+    with contextlib.ExitStack() as stack:
+        made = []
+
+        def pool():
+            if not made:
+                made.append(stack.enter_context(executor(workers, scheduler)))
+            return made[0]
+        yield pool
+
+
 def check_cases(sweep: Sweep, fmu_dir: Path | None = None) -> None:
     """Every case's scenario loads and connects (ScenarioError naming the case), before any runs."""
     from ..run import check_scenario
@@ -133,9 +148,9 @@ def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: st
 
     on_progress(done, total, failed, wall_seconds) is called after each case (reused ones first);
     check=False skips checking the cases' scenarios (the caller did); on_notice(text) hears of a
-    stale lock taken over and of case folders whose run did not finish. pool: an executor() to run the
-    cases in, kept open by the caller (a study runs all its sweeps in one, so its worker processes start
-    once); without it one is made from `workers` and `scheduler` for this sweep."""
+    stale lock taken over and of case folders whose run did not finish. pool: a shared_executor()'s
+    pool, to run the cases in; without it an executor is made from `workers` and `scheduler` for this
+    sweep."""
     if check:
         check_cases(sweep, fmu_dir)
     with folder_lock(out, "sweep", on_notice):
@@ -161,7 +176,7 @@ def _run_cases(sweep: Sweep, out: Path, workers, scheduler, fmu_dir, on_progress
     progress()
     todo = [c for c in sweep.cases if c.name not in results]
     if todo:
-        with contextlib.nullcontext(pool) if pool is not None else executor(workers, scheduler) as ex:
+        with contextlib.nullcontext(pool()) if pool is not None else executor(workers, scheduler) as ex:
             futures = {ex.submit(run_case, str(sweep.base), c.assignments, sweep.backend,
                                  str(fmu_dir) if fmu_dir else None): c for c in todo}
             for f in cf.as_completed(futures):

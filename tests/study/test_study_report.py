@@ -134,18 +134,23 @@ def test_trend_states_a_growing_bound_as_growing_and_the_title_key_names_the_rep
 
 
 def test_a_study_runs_all_its_sweeps_in_one_pool_of_workers(tmp_path, monkeypatch):
-    """Two sweeps, two spawned workers: the workers start once for the study (each spawn imports the
-    project again), not once per sweep; the sweeps' cases all run in them."""
+    """Two sweeps, two spawned workers: one executor for the study, whose workers start once (each spawn
+    imports the project again), not once per sweep; run again with every case reused, no executor."""
     import multiprocessing
     import orchestrator.study.sweep_run as sweep_run
-    started = []
-    real = multiprocessing.get_context("spawn").Process.start
+    started, made = [], []
+    spawn = multiprocessing.get_context("spawn").Process
+    real_start, real_executor = spawn.start, sweep_run.executor
 
     def start(process):
         started.append(process.name)
-        return real(process)
-    monkeypatch.setattr(multiprocessing.get_context("spawn").Process, "start", start)
-    monkeypatch.setattr(sweep_run, "executor", lambda *a, **k: pytest.fail("a sweep made its own pool"))
+        return real_start(process)
+
+    def executor(*a, **k):
+        made.append(a)
+        return real_executor(*a, **k)
+    monkeypatch.setattr(spawn, "start", start)
+    monkeypatch.setattr(sweep_run, "executor", executor)
     sweeps = []
     for name, axis in (("a", "integrator.x0"), ("b", "gain.k")):
         sweeps.append(tmp_path / f"{name}.toml")
@@ -153,4 +158,7 @@ def test_a_study_runs_all_its_sweeps_in_one_pool_of_workers(tmp_path, monkeypatc
                               f'[study]\nkind = "trend"\naxis = "{axis}"\nerror = "integrator.x"\nafter = 0.5\n')
     text = study(sweeps, tmp_path / "out", workers=2).read_text()
     assert "Sweep `a.toml`" in text and "Sweep `b.toml`" in text
-    assert 1 <= len(started) <= 2, started   # on demand, at most `workers`, and none again for the second sweep
+    assert len(made) == 1 and 1 <= len(started) <= 2, (made, started)   # workers start on demand, at most 2
+    made.clear(), started.clear()
+    assert study(sweeps, tmp_path / "out", workers=2).read_text() == text
+    assert made == [] and started == []
