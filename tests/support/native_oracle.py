@@ -154,8 +154,16 @@ def set_initial_state(block, s, lengths: bool = True) -> None:
             values.update({f"{c}.l": s.l[j], f"{c}.dl": s.dl[j]})
         values.update(zip(mat(f"init.quad[{j + 1}].R"), s.R_Q[j].ravel()))
         values.update(zip(vec(f"init.quad[{j + 1}].Omega"), s.Omega_Q[j]))
-    for k, x in values.items():
-        block.set(k, float(x))
+    set_all(block, {k: float(x) for k, x in values.items()})
+
+
+def set_all(block, values: dict) -> None:
+    """Values by name into a block, or an FMU (Fmu: one FMI call per run of one type)."""
+    if hasattr(block, "set_values"):
+        block.set_values(values)
+    else:
+        for k, x in values.items():
+            block.set(k, x)
 
 
 @functools.lru_cache(maxsize=None)
@@ -169,12 +177,7 @@ def input_names(n: int) -> tuple[str, ...]:
 def set_inputs(block, u) -> None:
     """Inputs u as the block's (or FMU's) inputs: one call for all of them where the side takes one."""
     values = np.concatenate([np.column_stack([u.f, u.M]).ravel(), u.F_d, u.M_d]).tolist()
-    named = dict(zip(input_names(len(u.f)), values))
-    if hasattr(block, "set_values"):
-        block.set_values(named)
-    else:
-        for k, x in named.items():
-            block.set(k, x)
+    set_all(block, dict(zip(input_names(len(u.f)), values)))
 
 
 @functools.lru_cache(maxsize=None)
