@@ -36,8 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-fast-math", "-ffp-contract=off",
           "-Wall")
 LIBS = ("-lm",)
-# C files every model links: the model API's helpers, Python's text rules, the shared checks
-COMMON = ("models/model_support.c", "models/model_common.c", "models/py_text.c")
+# C files every model links: the model API's helpers, Python's text rules, the shared checks, the file reader
+COMMON = ("models/model_support.c", "models/model_common.c", "models/py_text.c", "models/text_file.c")
 # a kernel (components/native/<x>.c) sits in the flat sources/ as kernel_<x>.c: its model may share its name
 KERNEL_PREFIX = "kernel_"
 GENERATION_TOOL = "quadload fmus (native C model)"     # modelDescription's generationTool: one of ours

@@ -13,11 +13,14 @@ Profiles (parameter `profile`):
 - "table":    a CSV file (`table.file`) with a header naming the columns time, F1, F2, F3, M1, M2,
               M3 in any order, one row per time, times strictly increasing; values are interpolated
               linearly in time and held at the first / last row outside the table. Blank lines and
-              lines starting with '#' are skipped.
+              lines starting with '#' are skipped. Only a regular file is read, of at most
+              `table.max_bytes` (64 MiB unless set), and messages about it quote nothing of it but
+              the column names.
 """
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import replace
 
@@ -27,10 +30,13 @@ from ..block import Block
 from ..errors import ParameterError
 from ..interface import Interface, Variable, variables, vec
 from ..plant.interface import plant_interface
+from ..text_file import FileRefused, read_file
 
 PROFILES = ("none", "paper", "constant", "table")
 COLUMNS = ("time", "F1", "F2", "F3", "M1", "M2", "M3")
 FILE = "table.file"
+MAX_BYTES = "table.max_bytes"
+MAX_BYTES_DEFAULT = 64 * 2**20     # far beyond any table of a sensible length (a row every ms for hours)
 
 
 def paper_disturbance(t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -39,23 +45,29 @@ def paper_disturbance(t: float) -> tuple[np.ndarray, np.ndarray]:
     return F, M
 
 
-def read_table(path: str) -> np.ndarray:
-    """Rows of (time, F1, F2, F3, M1, M2, M3), validated; errors name the file, line and column."""
+def read_table(path: str, max_bytes: int) -> np.ndarray:
+    """Rows of (time, F1, F2, F3, M1, M2, M3), validated; errors name the file, line and column, and
+    quote nothing of the file but the column names it is to have (a file may be anything a scenario
+    names, a private one too)."""
     def bad(msg):
         return ParameterError(FILE, f"{path}: {msg}")
 
     try:
-        with open(path, newline="") as fh:
-            lines = [(i, row) for i, row in enumerate(csv.reader(fh), 1)
-                     if row and any(x.strip() for x in row) and not row[0].lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        text = read_file(path, max_bytes, MAX_BYTES).decode("utf-8")
+        lines = [(i, row) for i, row in enumerate(csv.reader(io.StringIO(text, newline="")), 1)
+                 if row and any(x.strip() for x in row) and not row[0].lstrip().startswith("#")]
+    except FileRefused as e:
+        raise bad(f"cannot be read as a CSV table ({e.reason})") from None
+    except UnicodeDecodeError as e:
+        raise bad(f"cannot be read as a CSV table (not UTF-8 text: byte {e.start} is invalid)") from None
+    except csv.Error as e:
         raise bad(f"cannot be read as a CSV table ({e})") from None
     if not lines:
         raise bad(f"is empty; it needs a header naming {', '.join(COLUMNS)}")
     header = [x.strip() for x in lines[0][1]]
-    for name in header:
+    for k, name in enumerate(header, 1):
         if name not in COLUMNS:
-            raise bad(f"unknown column {name!r} in the header; allowed: {', '.join(COLUMNS)}")
+            raise bad(f"field {k} of the header is not a column name; allowed: {', '.join(COLUMNS)}")
         if header.count(name) > 1:
             raise bad(f"column {name!r} appears twice in the header")
     for name in COLUMNS:
@@ -71,13 +83,12 @@ def read_table(path: str) -> np.ndarray:
             try:
                 x = float(row[k])
             except ValueError:
-                raise bad(f"line {line}, column {name!r}: {row[k].strip()!r} is not a number") from None
+                raise bad(f"line {line}, column {name!r}: not a number") from None
             if not math.isfinite(x):
-                raise bad(f"line {line}, column {name!r}: {x} is not allowed; values must be finite numbers")
+                raise bad(f"line {line}, column {name!r}: not a finite number; values must be finite")
             vals.append(x)
         if rows and not vals[0] > rows[-1][1][0]:
-            raise bad(f"line {line}: time {vals[0]} does not follow {rows[-1][1][0]} on line {rows[-1][0]}; "
-                      "times must increase strictly")
+            raise bad(f"line {line}: its time does not follow line {rows[-1][0]}'s; times must increase strictly")
         rows.append((line, vals))
     if not rows:
         raise bad("has a header but no data rows")
@@ -85,11 +96,11 @@ def read_table(path: str) -> np.ndarray:
 
 
 class Profile:
-    def __init__(self, kind: str, F: np.ndarray, M: np.ndarray, path: str = ""):
+    def __init__(self, kind: str, F: np.ndarray, M: np.ndarray, path: str = "", max_bytes: int = MAX_BYTES_DEFAULT):
         if kind not in PROFILES:
             raise ParameterError("profile", f"unknown profile {kind!r}; allowed: {', '.join(PROFILES)}")
         self.kind, self.F, self.M = kind, F, M
-        self.table = read_table(path) if kind == "table" else None
+        self.table = read_table(path, max_bytes) if kind == "table" else None
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if self.kind == "paper":
@@ -110,6 +121,7 @@ def _interface() -> Interface:
     p += variables(vec("const.M"), "parameter", [0.0] * 3, "N.m", "constant moment (profile 'constant', load frame)")
     p.append(Variable(FILE, "parameter", "", "", "CSV file with columns time,F1,F2,F3,M1,M2,M3 (profile 'table')",
                       "String"))
+    p.append(Variable(MAX_BYTES, "parameter", MAX_BYTES_DEFAULT, "", "the largest table.file read, in bytes", "Integer"))
     out = [replace(plant[x], causality="output") for x in vec("dist.F") + vec("dist.M")]
     return Interface(model_name="Disturbance", description="Disturbance force and moment on the load.",
                      variables=tuple(p + out), feedthrough=False, default_step=1e-3, default_stop=40.0)
@@ -125,8 +137,11 @@ class Disturbance(Block):
         for name in ("profile", FILE):
             if not isinstance(v[name], str):
                 raise ParameterError(name, f"must be a string, got {v[name]!r}")
-        return Profile(v["profile"], np.array(self.param_vector(vec("const.F"))),
-                       np.array(self.param_vector(vec("const.M"))), v[FILE])
+        F, M = np.array(self.param_vector(vec("const.F"))), np.array(self.param_vector(vec("const.M")))
+        cap = v[MAX_BYTES]
+        if isinstance(cap, bool) or not isinstance(cap, int) or cap < 1:
+            raise ParameterError(MAX_BYTES, f"must be a whole number of bytes >= 1, got {cap!r}")
+        return Profile(v["profile"], F, M, v[FILE], cap)
 
     def setup(self, start_time: float) -> None:
         self._profile = self.profile()

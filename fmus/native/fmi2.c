@@ -20,6 +20,7 @@
 
 #include "fmi2Functions.h"
 #include "model.h"
+#include "text_file.h"
 
 #ifndef QL_GUID
 #error "QL_GUID (the GUID of modelDescription.xml) must be defined by the build"
@@ -28,6 +29,7 @@
 #define START_VALUES "start_values.json"
 #define COPY_GUID "guid.txt"              /* an exported copy's own GUID (orchestrator/export) */
 #define STATE_MAGIC 0x51534c31u           /* "QLS1" */
+#define RESOURCE_MAX (16u << 20)          /* bytes: start values of thousands of variables fit many times over */
 
 /* How orchestrator/leave.py tells this binary from a pythonfmu one, whose exit-time fault it avoids */
 __attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no Python inside";
@@ -128,23 +130,16 @@ static void reset_values(Model *m) {
     }
 }
 
-static char *read_file(const char *path, size_t *size) {
-    FILE *fh = fopen(path, "rb");
-    if (!fh) return NULL;
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    for (size_t got; buf && (got = fread(buf + n, 1, cap - n - 1, fh)) > 0;) {
-        n += got;
-        if (n + 1 == cap) {
-            char *more = realloc(buf, cap *= 2);
-            if (!more) { free(buf); buf = NULL; }
-            buf = more;
-        }
-    }
-    fclose(fh);
-    if (buf) buf[n] = '\0';
-    if (size) *size = n;
-    return buf;
+/* A resources file (start values, an exported copy's GUID): NULL if there is none; else NULL with
+   the reason logged, or its text */
+static char *resource_file(Instance *c, const char *path, int *refused) {
+    char why[512];
+    size_t size;
+    QlFileStatus status;
+    char *text = ql_read_file(path, RESOURCE_MAX, "the limit for a resources file", &size, &status, why, sizeof why);
+    *refused = !text && status == QL_FILE_REFUSED;
+    if (*refused) say(c, fmi2Error, "%s.instantiate failed: %s: %s", MODEL_IDENTIFIER, path, why);
+    return text;
 }
 
 /* A flat JSON object of name -> number, true, false or string (what orchestrator/export writes). */
@@ -231,8 +226,9 @@ static int json_value(Json *j, Model *m, const QlVariable *v) {
 static int apply_start_values(Instance *c) {
     char path[4096];
     snprintf(path, sizeof path, "%s/%s", c->resources, START_VALUES);
-    char *text = read_file(path, NULL);
-    if (!text) return 1;
+    int refused;
+    char *text = resource_file(c, path, &refused);
+    if (!text) return !refused;
     Json j = {text, NULL};
     char key[256] = "";
     skip_ws(&j);
@@ -291,7 +287,8 @@ static int guid_accepted(Instance *c, const char *guid) {
     if (guid && strcmp(guid, QL_GUID) == 0) return 1;
     char path[4096];
     snprintf(path, sizeof path, "%s/%s", c->resources, COPY_GUID);
-    char *copy = read_file(path, NULL);
+    int refused;
+    char *copy = resource_file(c, path, &refused);
     int ok = 0;
     if (copy && guid) {
         copy[strcspn(copy, "\r\n")] = '\0';

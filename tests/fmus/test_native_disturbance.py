@@ -4,6 +4,7 @@ formula), the table read from its file with read_table's every message, where a 
 looked for, and the table read again when an FMU state is restored."""
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -187,10 +188,43 @@ def test_more_bad_tables_are_refused_alike(native, tmp_path, case):
 
 
 def test_unreadable_files_are_refused_alike(native, tmp_path, monkeypatch):
+    """Whatever the name is given to, the message names it and says why, and nothing of its content:
+    no file, a folder, a FIFO (refused before it is opened, which would block), a device that never
+    ends, a file over table.max_bytes."""
     monkeypatch.chdir(tmp_path)
-    for given in (str(tmp_path / "missing.csv"), str(tmp_path), "missing.csv", "", "it's.csv"):
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    big = tmp_path / "big.csv"
+    big.write_text(HEADER + "0,0,0,0,0,0,0\n")
+    cases = {str(tmp_path / "missing.csv"): "No such file or directory", "missing.csv": "No such file or directory",
+             "": "No such file or directory", "it's.csv": "No such file or directory",
+             str(tmp_path): "not a regular file: a folder", str(fifo): "not a regular file: a FIFO",
+             "/dev/zero": "not a regular file: a character device"}
+    for given, why in cases.items():
         params = {"profile": "table", "table.file": given}
-        assert "cannot be read as a CSV table ([Errno" in refused_alike(native(**params), params)
+        assert refused_alike(native(**params), params) == \
+            f"parameter 'table.file': {given}: cannot be read as a CSV table ({why})"
+    params = {"profile": "table", "table.file": str(big), "table.max_bytes": len(HEADER) + 13}
+    assert refused_alike(native(**params), params) == (
+        f"parameter 'table.file': {big}: cannot be read as a CSV table ({len(HEADER) + 14} bytes, more than "
+        f"table.max_bytes = {len(HEADER) + 13})")
+    params["table.max_bytes"] = len(HEADER) + 14
+    inst = native(**params)
+    inst.fmu.exitInitializationMode()
+    for bad in (0, -1):
+        params = {"profile": "table", "table.file": str(big), "table.max_bytes": bad}
+        assert refused_alike(native(**params), params) == \
+            f"parameter 'table.max_bytes': must be a whole number of bytes >= 1, got {bad}"
+
+
+def test_a_header_not_the_tables_is_described_not_quoted(native, tmp_path):
+    """A file that is not a table (here a password file's first line) is refused without a byte of it."""
+    path = tmp_path / "passwd"
+    path.write_text("root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1::/usr/sbin:/usr/sbin/nologin\n")
+    params = {"profile": "table", "table.file": str(path)}
+    message = refused_alike(native(**params), params)
+    assert message == (f"parameter 'table.file': {path}: field 1 of the header is not a column name; allowed: "
+                       "time, F1, F2, F3, M1, M2, M3")
 
 
 def fuzz_table(rng) -> bytes:
@@ -271,7 +305,7 @@ def test_a_relative_file_is_looked_for_in_the_working_directory_then_in_resource
     inst = native(0.0, **{"profile": "table", "table.file": "bad.csv"})
     assert fmu_error(inst, inst.fmu.exitInitializationMode) == (
         f"{NAME}.exit_initialization_mode failed: ParameterError: parameter 'table.file': bad.csv: line 2, "
-        "column 'M3': 'x' is not a number")
+        "column 'M3': not a number")
 
 
 # -- state -----------------------------------------------------------------------------------------------

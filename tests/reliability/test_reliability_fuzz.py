@@ -435,4 +435,4 @@ def test_a_disturbance_table_through_the_master(tmp_path, scenario_file):
         r = outcome(path, (), tmp_path / table.stem)
         assert r.status == status, r.error
         if status == "failed":
-            assert f"parameter 'table.file': {table}: line 3: time 0.0 does not follow 0.0" in r.error
+            assert f"parameter 'table.file': {table}: line 3: its time does not follow line 2's" in r.error

@@ -4,15 +4,12 @@
 
    Where the file is: table.file as given, relative to the process's working directory as
    Python's open() takes it; a relative name not found there is then looked for in the FMU's
-   resources folder, so an FMU can carry its own table. Messages name the file as given.
+   resources folder, so an FMU can carry its own table. Messages name the file as given and quote
+   nothing of its content but the column names (text_file.h says what is read at all).
 
-   Reading as Python reads it: open(path, newline="") decodes UTF-8 in chunks of 8192 bytes
-   (io.TextIOWrapper), csv.reader splits records with the excel dialect, and the records (not the
-   physical lines: a quoted field may hold a newline) are what read_table's "line" counts. Python
-   decodes a chunk only when the reader needs its lines, so a field over the csv module's limit
-   before an undecodable byte in a later chunk is the error it names; here the whole file is
-   decoded first, which names the byte. */
-#include <errno.h>
+   Reading as Python reads it: the whole file decoded as UTF-8, then csv.reader over its text
+   with the excel dialect; the records (not the physical lines: a quoted field may hold a newline)
+   are what read_table's "line" counts. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -22,6 +19,7 @@
 #include "model.h"
 #include "model_common.h"
 #include "py_text.h"
+#include "text_file.h"
 
 static const char *const PROFILES[] = {"none", "paper", "constant", "table", NULL};
 enum { NONE, PAPER, CONSTANT, TABLE };
@@ -29,7 +27,6 @@ static const char *const COLUMNS[] = {"time", "F1", "F2", "F3", "M1", "M2", "M3"
 enum { N_COLUMNS = 7 };
 
 #define FIELD_LIMIT 131072       /* csv.field_size_limit(), in characters */
-#define CHUNK 8192               /* io.TextIOWrapper's _CHUNK_SIZE */
 #define REPR_MAX 512             /* a quoted field in a message: longer ones are cut with "..." */
 
 /* the rows of (time, F1, F2, F3, M1, M2, M3) */
@@ -60,101 +57,44 @@ static int unreadable(Problem *p, const char *why) { return bad(p, "cannot be re
 
 /* -- the file's bytes --------------------------------------------------------------------------- */
 
-/* the whole file, or NULL with *err the errno (a folder opens, then fails to read: EISDIR) */
-static char *slurp(const char *path, size_t *n, int *err) {
-    errno = 0;
-    FILE *fh = fopen(path, "rb");
-    if (!fh) {
-        *err = errno;
-        return NULL;
-    }
-    size_t cap = 1 << 16, len = 0;
-    char *buf = malloc(cap);
-    for (size_t got = 1; buf && got;) {
-        if (len == cap) {
-            char *more = realloc(buf, cap *= 2);
-            if (!more) free(buf);
-            buf = more;
-            if (!buf) break;
-        }
-        got = fread(buf + len, 1, cap - len, fh);
-        len += got;
-    }
-    *err = !buf ? ENOMEM : ferror(fh) ? (errno ? errno : EIO) : 0;
-    fclose(fh);
-    if (*err) {
-        free(buf);
-        return NULL;
-    }
-    *n = len;
-    return buf;
-}
-
 static int is_absolute(const char *path) {
     return path[0] == '/' || path[0] == '\\' || (path[0] && path[1] == ':');
 }
 
-/* table.file as given, else a relative name inside the resources folder; errors as Python's
-   OSError says them for the name as given ("[Errno 2] No such file or directory: 'x.csv'") */
-static char *file_bytes(const char *given, const char *resources, size_t *n, Problem *p) {
-    int err, first;
-    char *bytes = slurp(given, n, &err);
-    first = err;
-    if (!bytes && err == ENOENT && !is_absolute(given) && resources && resources[0]) {
-        char *inside = malloc(strlen(resources) + strlen(given) + 2);
+/* table.file as given, else a relative name inside the resources folder; what refuses it is said
+   for the name as given */
+static char *file_bytes(const char *given, const char *resources, size_t cap, size_t *n, Problem *p) {
+    char why[512];
+    QlFileStatus status;
+    char *bytes = ql_read_file(given, cap, "table.max_bytes", n, &status, why, sizeof why);
+    if (!bytes && status == QL_FILE_ABSENT && !is_absolute(given) && resources && resources[0]) {
+        char *inside = malloc(strlen(resources) + strlen(given) + 2), other[512];
         if (inside) {
             sprintf(inside, "%s/%s", resources, given);
-            bytes = slurp(inside, n, &err);
+            bytes = ql_read_file(inside, cap, "table.max_bytes", n, &status, other, sizeof other);
+            if (status != QL_FILE_ABSENT) memcpy(why, other, sizeof why);
             free(inside);
         }
     }
-    if (!bytes) {
-        char why[QL_MESSAGE_MAX], name[REPR_MAX];
-        snprintf(why, sizeof why, "[Errno %d] %s: %s", first, strerror(first),
-                 ql_repr_str(given, strlen(given), name, sizeof name));
-        unreadable(p, why);
-    }
+    if (!bytes) unreadable(p, why);
     return bytes;
 }
 
 /* -- UTF-8, as Python decodes the file ---------------------------------------------------------- */
 
-/* UnicodeDecodeError's text for bytes [s, e) of the decoder's input, which starts at `base` */
-static int decode_error(Problem *p, const char *b, size_t base, size_t s, size_t e, const char *reason) {
-    char why[256];
-    if (e - s == 1)
-        snprintf(why, sizeof why, "'utf-8' codec can't decode byte 0x%02x in position %zu: %s", (unsigned char)b[s],
-                 s - base, reason);
-    else
-        snprintf(why, sizeof why, "'utf-8' codec can't decode bytes in position %zu-%zu: %s", s - base, e - 1 - base,
-                 reason);
-    return unreadable(p, why);
-}
-
-/* Each read gives the decoder the bytes it kept (a sequence cut by the chunk's end) and the next
-   chunk; the read at the end gives it nothing and says so, and what it kept is then an error. */
+/* the first byte at which bytes [0, n) stop being UTF-8 (Python's UnicodeDecodeError.start) */
 static int utf8_problem(const char *b, size_t n, Problem *p) {
-    size_t base = 0, end = 0;
-    for (;;) {
-        int final = end == n;
-        if (!final) end = end + CHUNK < n ? end + CHUNK : n;
-        size_t i = base;
-        while (i < end) {
-            unsigned cp;
-            int len = ql_utf8_decode(b + i, end - i, &cp);
-            if (len > 0) {
-                i += (size_t)len;
-            } else if (len == -4 && !final) {
-                break;
-            } else {
-                return len == 0 ? decode_error(p, b, base, i, i + 1, "invalid start byte")
-                     : len == -4 ? decode_error(p, b, base, i, end, "unexpected end of data")
-                     : decode_error(p, b, base, i, i + (size_t)-len, "invalid continuation byte");
-            }
+    for (size_t i = 0; i < n;) {
+        unsigned cp;
+        int len = ql_utf8_decode(b + i, n - i, &cp);
+        if (len <= 0) {
+            char why[128];
+            snprintf(why, sizeof why, "not UTF-8 text: byte %zu is invalid", i);
+            return unreadable(p, why);
         }
-        if (final) return 0;
-        base = i;
+        i += (size_t)len;
     }
+    return 0;
 }
 
 /* -- csv.reader --------------------------------------------------------------------------------- */
@@ -331,7 +271,8 @@ static int header_order(const Csv *c, Span h, int order[N_COLUMNS], Problem *p) 
         Span s = stripped(c, f);
         int k = 0, count = 0;
         while (COLUMNS[k] && !span_is(c, s, COLUMNS[k])) k++;
-        if (!COLUMNS[k]) return bad(p, "unknown column %s in the header; allowed: %s", repr(c, s, name), names);
+        if (!COLUMNS[k])
+            return bad(p, "field %zu of the header is not a column name; allowed: %s", f - h.at + 1, names);
         for (size_t g = h.at; g < h.at + h.len; g++) count += spans_equal(c, s, stripped(c, g));
         if (count > 1) return bad(p, "column %s appears twice in the header", repr(c, s, name));
         order[k] = (int)(f - h.at);
@@ -347,23 +288,21 @@ static int header_order(const Csv *c, Span h, int order[N_COLUMNS], Problem *p) 
 
 /* the row of record r (line `line`) in COLUMNS' order into v */
 static int row_values(const Csv *c, Span r, size_t line, const int order[N_COLUMNS], double *v, Problem *p) {
-    char name[REPR_MAX], text[REPR_MAX], x[QL_REPR_MAX];
+    char name[REPR_MAX];
     if (r.len != N_COLUMNS)       /* the header has them all, once each */
         return bad(p, "line %zu has %zu fields, the header has %d", line, r.len, N_COLUMNS);
     for (int k = 0; k < N_COLUMNS; k++) {
         Span s = c->fields[r.at + (size_t)order[k]];
         if (!ql_parse_float(c->chars + s.at, s.len, &v[k]))
-            return bad(p, "line %zu, column %s: %s is not a number", line, column(k, name),
-                       repr(c, stripped(c, r.at + (size_t)order[k]), text));
+            return bad(p, "line %zu, column %s: not a number", line, column(k, name));
         if (!isfinite(v[k]))
-            return bad(p, "line %zu, column %s: %s is not allowed; values must be finite numbers", line,
-                       column(k, name), ql_repr(v[k], x));
+            return bad(p, "line %zu, column %s: not a finite number; values must be finite", line, column(k, name));
     }
     return 0;
 }
 
 static int table_rows(const Csv *c, Table **out, Problem *p) {
-    char names[128], a[QL_REPR_MAX], b[QL_REPR_MAX];
+    char names[128];
     size_t r = 0, prev_line = 0;
     while (r < c->n_records && !kept(c, c->records[r])) r++;
     if (r == c->n_records)
@@ -378,8 +317,8 @@ static int table_rows(const Csv *c, Table **out, Problem *p) {
         double *v = t->v + N_COLUMNS * t->n;
         int wrong = row_values(c, c->records[r], r + 1, order, v, p);
         if (!wrong && t->n && !(v[0] > v[-N_COLUMNS]))
-            wrong = bad(p, "line %zu: time %s does not follow %s on line %zu; times must increase strictly", r + 1,
-                        ql_repr(v[0], a), ql_repr(v[-N_COLUMNS], b), prev_line);
+            wrong = bad(p, "line %zu: its time does not follow line %zu's; times must increase strictly", r + 1,
+                        prev_line);
         if (wrong) {
             free(t);
             return 1;
@@ -396,10 +335,10 @@ static int table_rows(const Csv *c, Table **out, Problem *p) {
 }
 
 /* read_table: the table of file `given`, or NULL with the problem in text */
-static Table *read_table(const char *given, const char *resources, char *text, size_t size) {
+static Table *read_table(const char *given, const char *resources, size_t cap, char *text, size_t size) {
     Problem p = {given, text, size};
     size_t n = 0;
-    char *bytes = file_bytes(given, resources, &n, &p);
+    char *bytes = file_bytes(given, resources, cap, &n, &p);
     Csv c;
     memset(&c, 0, sizeof c);
     Table *t = NULL;
@@ -474,14 +413,19 @@ static int check_params(const Model *m, QlProblemFn problem, void *ctx) {
         problem(ctx, name, text);
         bad_count++;
     }
+    if (m->i.table_max_bytes < 1) {
+        snprintf(text, sizeof text, "must be a whole number of bytes >= 1, got %d", m->i.table_max_bytes);
+        problem(ctx, "table.max_bytes", text);
+        bad_count++;
+    }
     return bad_count + (ql_check_choice(problem, ctx, "profile", "profile ", m->s.profile, PROFILES) < 0);
 }
 
 int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     int n = check_params(m, problem, ctx);
-    if (ql_choice(m->s.profile, PROFILES) != TABLE) return n;
+    if (n || ql_choice(m->s.profile, PROFILES) != TABLE) return n;
     char text[QL_MESSAGE_MAX];
-    Table *t = read_table(m->s.table_file, m->resources, text, sizeof text);
+    Table *t = read_table(m->s.table_file, m->resources, (size_t)m->i.table_max_bytes, text, sizeof text);
     if (t) {
         free(t);
         return n;
@@ -496,7 +440,7 @@ static QlStatus load(Model *m) {
     m->extra = NULL;
     if (m->st.profile != TABLE) return QL_OK;
     char text[QL_MESSAGE_MAX];
-    m->extra = read_table(m->s.table_file, m->resources, text, sizeof text);
+    m->extra = read_table(m->s.table_file, m->resources, (size_t)m->i.table_max_bytes, text, sizeof text);
     return m->extra ? QL_OK : ql_parameter_error(m, "table.file", "%s", text);
 }
 
