@@ -91,9 +91,10 @@ def _source_files(name: str, root: Path, entry_repr: str, seen: tuple) -> dict[s
     e = entry(name)
     model, defines, links = e.native.model, e.native.defines, e.native.links
     native = root / "components" / "native"
-    files = [root / "fmus" / "native" / "fmi2.c", native / "models" / f"{model}.c",
+    layer = root / "fmus" / "native"
+    files = [layer / "fmi2.c", layer / "instance.c", native / "models" / f"{model}.c",
              *(native / rel for rel in COMMON + links)]
-    headers = sorted(native.glob("*.h")) + sorted((native / "models").glob("*.h"))
+    headers = sorted(native.glob("*.h")) + sorted((native / "models").glob("*.h")) + sorted(layer.glob("*.h"))
     out = {}
     for path in files + headers:
         file = KERNEL_PREFIX + path.name if path.suffix == ".c" and path.parent == native else path.name

@@ -11,6 +11,7 @@
 typedef struct {
     double k, c, L;          /* stiffness, damping, rest length */
     int tension_only;
+    int unused_;             /* spelled out: no padding, so a state's constants compare byte for byte */
 } Cable;
 
 enum { CABLE_OK, CABLE_SINGULAR };

@@ -11,6 +11,7 @@ enum { PLANT_OK, PLANT_BAD_PARAMS, PLANT_SINGULAR, PLANT_BAD_INPUT, PLANT_NOT_FI
 /* What cartesian.py's CartesianIntegrator computes from PlantParams once. */
 typedef struct {
     int order;                  /* 2: Stoermer-Verlet splitting, 4: its Yoshida composition */
+    int unused_;                /* spelled out: no padding, so a state's constants compare byte for byte */
     double m_L, m_Q, g;
     double w1, w2;              /* Yoshida weights (w1, w2, w1) */
     Cable cable;

@@ -30,7 +30,7 @@ import numpy as np
 from ..manifold import E3, cross
 from . import cable
 from .cable import tension
-from .params import PlantParams
+from .params import PlantParams, substeps
 from .state import BodyState, Inputs
 
 _CBRT2 = 2.0 ** (1.0 / 3.0)
@@ -204,7 +204,8 @@ class CartesianIntegrator:
 
     # -- public ---------------------------------------------------------------------------
     def substeps(self, h: float) -> int:
-        return max(1, math.ceil(h / min(self.max_step, self.h_stable) - 1e-9))
+        stable = self.h_stable < self.max_step
+        return substeps(h, min(self.max_step, self.h_stable), "cable.k" if stable else "integrator.max_step")
 
     def step(self, u: Inputs, h: float) -> None:
         """Advance by h with inputs held constant (zero-order hold)."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..manifold import E3, cross, hat, normalize, project_so3, tangent_part
 from .cable import tension
-from .params import PlantParams
+from .params import PlantParams, substeps
 from .state import CoordState, Inputs
 
 
@@ -152,7 +152,7 @@ class CoordinateIntegrator:
         self.s = CoordState(*(np.array(h[f], dtype=float) for f in _FIELDS))
 
     def substeps(self, h: float) -> int:
-        return max(1, int(np.ceil(h / self.max_step - 1e-9)))
+        return substeps(h, self.max_step, "integrator.max_step")
 
     def step(self, u: Inputs, h: float) -> None:
         m = self.substeps(h)

@@ -153,3 +153,18 @@ class PlantParams:
         over every configuration: it sets the fastest axial cable frequency sqrt(k * bound)."""
         lam_min = np.linalg.eigvalsh(self.J_L)[0]
         return 1.0 / self.m_Q + self.n / self.m_L + float(np.sum(self.r**2)) / lam_min
+
+
+# Sub-steps one communication step may take: a step that needs more is refused, not integrated for
+# hours (about a minute of the elastic Plant's sub-steps at the most)
+MAX_SUBSTEPS = 10_000_000
+
+
+def substeps(h: float, sub: float, param: str) -> int:
+    """Sub-steps of at most `sub` seconds covering a step of h (at least 1); a ParameterError naming
+    `param`, the parameter that sets `sub`, when that is more than MAX_SUBSTEPS (or h is not finite)."""
+    ratio = h / sub
+    if not ratio - 1e-9 <= MAX_SUBSTEPS:
+        raise ParameterError(param, f"sets sub-steps of {sub!r} s, so a step of {h!r} s would take {ratio:.3g} of "
+                                    f"them, more than the {MAX_SUBSTEPS} one step may take; take shorter steps")
+    return max(1, math.ceil(ratio - 1e-9))

@@ -8,9 +8,14 @@
 
    Status mapping, as the Python adapter words its failures (so hosts read the same messages):
    a failed step is fmi2Discard ("<Model>.do_step(t=..., h=...) failed: <Kind>: <text>"), and no
-   step follows until a saved state is restored or the instance is reset; every other failure is
-   fmi2Error ("<Model>.<call> failed: <Kind>: <text>"). fmi2Fatal is never returned: every
-   failure leaves the instance in a defined mode. */
+   step follows until a saved state is restored or the instance is reset; a step refused before it
+   began (its end not a representable time, or more sub-steps than a model takes in one step, a
+   ParameterError) is fmi2Error and leaves the instance as it was; every other failure is fmi2Error
+   ("<Model>.<call> failed: <Kind>: <text>"). fmi2Fatal is never returned: every failure leaves
+   the instance in a defined mode.
+
+   The instance-level checks that any FMI version needs (a restored state's, instance.h) are free
+   of FMI types; the file reader (text_file.h) is the models' own. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -19,6 +24,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "instance.h"
 #include "model.h"
 #include "text_file.h"
 
@@ -39,18 +45,6 @@ __attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no
 #define BOOLEANS(m) ((int *)&(m)->b)
 #define STRINGS(m) ((char (*)[QL_STRING_MAX])&(m)->s)
 
-typedef enum { MODE_INSTANTIATED, MODE_INITIALIZATION, MODE_STEP, MODE_TERMINATED, MODE_ERROR } Mode;
-static const char *const MODE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated",
-                                         "error"};
-
-/* what a saved FMU state holds besides the model's values and state */
-typedef struct {
-    Mode mode;
-    int failed;                 /* a step was rejected: no step until a state is restored or a reset */
-    int stale;                  /* feedthrough outputs need recomputing before a get */
-    double start_time;
-} Flow;
-
 typedef struct {
     Model m;
     Flow f;
@@ -61,9 +55,6 @@ typedef struct {
     Model *initial;             /* Initialization Mode: the model as exitInitializationMode would make it */
     char repr[4][QL_REPR_MAX];
 } Instance;
-
-/* the part of Model that a saved state copies: the values, the clock, the flags and `st` */
-#define MODEL_SAVED offsetof(Model, resources)
 
 typedef struct {
     uint32_t magic;
@@ -113,7 +104,7 @@ static fmi2Status failed(Instance *c, const char *where, QlStatus s) {
 }
 
 static fmi2Status not_now(Instance *c, const char *call) {
-    return say(c, fmi2Error, "%s: %s is not allowed in %s", MODEL_IDENTIFIER, call, MODE_NAMES[c->f.mode]);
+    return say(c, fmi2Error, "%s: %s is not allowed in %s", MODEL_IDENTIFIER, call, QL_MODE_NAMES[c->f.mode]);
 }
 
 /* -- start values ------------------------------------------------------------------------------- */
@@ -618,11 +609,16 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (!(h > 0.0 && isfinite(h) && isfinite(t)))
         return say(c, fmi2Error, "%s: do_step(t=%s, h=%s) needs a finite time and a finite step size > 0",
                    MODEL_IDENTIFIER, ql_repr(t, rt), ql_repr(h, rh));
+    if (!isfinite(t + h) || t + h == t)
+        return say(c, fmi2Error, "%s: do_step(t=%s, h=%s) ends at a time a double cannot hold (t + h %s)",
+                   MODEL_IDENTIFIER, ql_repr(t, rt), ql_repr(h, rh), t + h == t ? "rounds to t" : "overflows");
     QlStatus s = model_step(&c->m, t, h);
     if (s != QL_OK) {
-        /* the step is rejected, whatever failed in it: the instance stays usable from a saved state */
         char where[2 * QL_REPR_MAX + 32];
         snprintf(where, sizeof where, "do_step(t=%s, h=%s)", ql_repr(t, rt), ql_repr(h, rh));
+        /* a parameter that rules the step out (too many sub-steps) refuses it before anything moved */
+        if (c->m.error_kind == QL_PARAMETER_ERROR) return failed(c, where, QL_ERROR);
+        /* else the step is rejected, whatever failed in it: the instance stays usable from a saved state */
         c->f.failed = 1;
         return failed(c, where, QL_DISCARD);
     }
@@ -697,10 +693,27 @@ static void save(Instance *c, Saved *out) {
     memcpy(out->model, &c->m, MODEL_SAVED);
 }
 
+/* a state's body as the instance would hold it, checked (instance.h); 0 after a logged refusal */
+static int valid_state(Instance *c, const Saved *in, const char *where) {
+    Model *m = calloc(1, sizeof *m);
+    if (!m) {
+        say(c, fmi2Error, "%s.%s failed: out of memory", MODEL_IDENTIFIER, where);
+        return 0;
+    }
+    memcpy(m, in->model, MODEL_SAVED);
+    m->resources = c->resources;
+    char why[QL_MESSAGE_MAX];
+    int bad = ql_state_problem(&in->f, m, why, sizeof why);
+    free(m);
+    if (bad) say(c, fmi2Error, "%s.%s failed: the FMU state is not valid: %s", MODEL_IDENTIFIER, where, why);
+    return !bad;
+}
+
 static fmi2Status restore(Instance *c, const Saved *in, const char *where) {
     if (in->magic != STATE_MAGIC || in->size != sizeof *in || strncmp(in->guid, QL_GUID, sizeof in->guid) != 0)
         return say(c, fmi2Error, "%s.%s failed: the FMU state is not one of this FMU's (another model or build)",
                    MODEL_IDENTIFIER, where);
+    if (!valid_state(c, in, where)) return fmi2Error;
     drop_initial(c);
     model_free(&c->m);
     memcpy(&c->m, in->model, MODEL_SAVED);
@@ -767,6 +780,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[], size
     if (probe.magic != STATE_MAGIC || strncmp(probe.guid, QL_GUID, sizeof probe.guid) != 0)
         return say(c, fmi2Error, "%s.deserialize_fmu_state failed: serialized FMU state is not valid: not a "
                    "state of this FMU (another model or build)", MODEL_IDENTIFIER);
+    if (!valid_state(c, &probe, "deserialize_fmu_state")) return fmi2Error;
     Saved *s = *state ? (Saved *)*state : malloc(sizeof *s);
     if (!s) return say(c, fmi2Error, "%s.deserialize_fmu_state failed: out of memory", MODEL_IDENTIFIER);
     *s = probe;

@@ -111,11 +111,12 @@ def test_tables_are_interpolated_as_numpy_does(native, tmp_path):
 
 def test_extreme_tables_follow_numpy_to_inf_and_nan(native, tmp_path):
     """Slopes of inf / inf (nan), overflowing ones (inf), and 0 * inf, where numpy retries from the
-    interval's other end (M1 and F3 at t = 9e307 are 1 and 0, not nan)."""
+    interval's other end (M1 and F3 at t = 9e307 are 1 and 0, not nan); the last row held up to the
+    largest times a step can end at."""
     path = tmp_path / "extreme.csv"
     path.write_text(HEADER + "-1e308,-1e308,1e308,0,1,1,1\n1e308,1e308,-1e308,0,1,-1e308,1.5\n"
                     "1.0000000000000004e308,-1e308,0,5e-324,1,1e308,1e308\n")
-    steps = [(-5e307, 1e307), (0.0, 9e307), (1e308, 2e292), (1e308, 1e308)]
+    steps = [(-5e307, 1e307), (0.0, 9e307), (1e308, 2e292), (1e308, 7.9e307)]
     got, want = run_both(native, -1e308, steps, **{"profile": "table", "table.file": str(path)})
     np.testing.assert_array_equal(got, want)
     assert np.isnan(got[1]).any() and np.isinf(got[3]).any() and got[2][2:4].tolist() == [0.0, 1.0]

@@ -76,9 +76,8 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
 }
 
 /* AttitudeLaw's parameters: b1 / |b1|, and J_Q as PlantParams returns it, 0.5 (J + J^T) */
-static void build_params(Model *m) {
-    AttitudeParams *p = &m->st.params;
-    double *b1 = m->r.b1, n = v3_norm(b1);
+static void build_params(const Model *m, AttitudeParams *p) {
+    const double *b1 = m->r.b1, n = v3_norm(b1);
 #define COPY_SCALAR_(name, zero_ok) p->name = m->r.name;
     SCALARS(COPY_SCALAR_)
 #undef COPY_SCALAR_
@@ -164,7 +163,7 @@ static QlStatus evaluate(Model *m) {
 
 QlStatus model_setup(Model *m) {
     if (ql_validate_first(m) != QL_OK) return QL_ERROR;
-    build_params(m);
+    build_params(m, &m->st.params);
     attitude_init(&m->st.memory);
     m->st.clock = m->clock;
     return evaluate(m);
@@ -177,6 +176,28 @@ QlStatus model_step(Model *m, double t, double h) {
 }
 
 QlStatus model_evaluate(Model *m) { return evaluate(m); }
+
+/* a differentiator memory: its sample count as desired() keeps it (0 to 3), its values finite */
+static int memory_problem(QlProblemFn problem, void *ctx, const char *name, const AttitudeMemory *a) {
+    if (a->samples < 0 || a->samples > 3) {
+        problem(ctx, name, "samples is not 0 to 3");
+        return 1;
+    }
+    const double *values[] = {&a->t, &a->R_d[0][0], a->Omega_d, a->dOmega_d, a->b3};
+    const size_t counts[] = {1, 9, 3, 3, 3};
+    for (int k = 0; k < 5; k++)
+        if (ql_check_finite_state(problem, ctx, name, values[k], counts[k])) return 1;
+    return 0;
+}
+
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    AttitudeParams p;
+    build_params(m, &p);
+    int bad = ql_check_derived(problem, ctx, "st.params", &m->st.params, &p, sizeof p);
+    bad += memory_problem(problem, ctx, "st.memory.before", &m->st.memory.before);
+    bad += memory_problem(problem, ctx, "st.memory.mem", &m->st.memory.mem);
+    return bad + ql_check_finite_state(problem, ctx, "st.clock", &m->st.clock, 1);
+}
 
 QlStatus model_restored(Model *m) {
     (void)m;        /* everything lives in st */

@@ -423,7 +423,9 @@ static int check_params(const Model *m, QlProblemFn problem, void *ctx) {
 
 int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     int n = check_params(m, problem, ctx);
-    if (n || ql_choice(m->s.profile, PROFILES) != TABLE) return n;
+    /* an initialised model (a restored state) had its table read at set-up; model_restored reads it
+       again and says what is wrong with it now */
+    if (n || m->initialized || ql_choice(m->s.profile, PROFILES) != TABLE) return n;
     char text[QL_MESSAGE_MAX];
     Table *t = read_table(m->s.table_file, m->resources, (size_t)m->i.table_max_bytes, text, sizeof text);
     if (t) {
@@ -432,6 +434,12 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     }
     problem(ctx, "table.file", text);
     return n + 1;
+}
+
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    if (m->st.profile == ql_choice(m->s.profile, PROFILES)) return 0;
+    problem(ctx, "st.profile", "not what set-up makes of the parameters");
+    return 1;
 }
 
 /* the table of a table profile into extra; a parameter error if it cannot be read */

@@ -74,10 +74,10 @@ int model_validate(const Model *m, QlProblemFn problem, void *ctx) {
     return bad + ql_check_kernel(problem, ctx, m->s.kernel);     /* the backends' choice, after the block's own */
 }
 
-/* LoadController.law(): the parameters of LoadLaw */
-static QlStatus build(Model *m) {
+/* LoadController.law(): the parameters of LoadLaw; load_params' code */
+static int law_params(const Model *m, LoadParams *p) {
     const Reals *r = &m->r;
-    LoadParams *p = &m->st.law;
+    memset(p, 0, sizeof *p);
     p->measured = ql_choice(m->s.accel_source, ACCEL_SOURCES);
     p->m_L = r->m_L;
     p->m_Q = r->m_Q;
@@ -87,7 +87,11 @@ static QlStatus build(Model *m) {
     GAINS(COPY_GAIN_)
 #undef COPY_GAIN_
     QL_COPY(p->r, r->attach_r);
-    if (load_params(p, r->J_L) != LOAD_OK)
+    return load_params(p, r->J_L);
+}
+
+static QlStatus build(Model *m) {
+    if (law_params(m, &m->st.law) != LOAD_OK)
         return ql_fail(m, QL_RUNTIME_ERROR, "%s: J_L passed its checks but is singular", MODEL_IDENTIFIER);
     return QL_OK;
 }
@@ -185,12 +189,16 @@ static QlStatus evaluate(Model *m) {
 }
 
 /* LoadController.rest_command: the law's outputs for the load at rest, level, with vertical cables,
-   on its reference (zero errors, each cable a share of the weight) */
-static QlStatus rest_command(Model *m) {
+   on its reference (zero errors, each cable a share of the weight); load_law's code */
+static int rest_outputs(const LoadParams *law, LoadOutputs *rest) {
     LoadMeasured s = {.R = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}};
     RefSignals d = {.R = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}};
     for (int j = 0; j < QL_N; j++) s.q[j][2] = -1.0;
-    int rc = load_law(&m->st.law, &s, &d, &m->st.rest);
+    return load_law(law, &s, &d, rest);
+}
+
+static QlStatus rest_command(Model *m) {
+    int rc = rest_outputs(&m->st.law, &m->st.rest);
     return rc == LOAD_OUTPUT_NOT_FINITE ? output_not_finite(m, &m->st.rest) : QL_OK;
 }
 
@@ -286,6 +294,16 @@ QlStatus model_step(Model *m, double t, double h) {
 }
 
 QlStatus model_evaluate(Model *m) { return evaluate(m); }
+
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    LoadParams law;
+    LoadOutputs rest;
+    if (law_params(m, &law) != LOAD_OK || ql_check_derived(problem, ctx, "st.law", &m->st.law, &law, sizeof law))
+        return 1;
+    memset(&rest, 0, sizeof rest);
+    rest_outputs(&law, &rest);
+    return ql_check_derived(problem, ctx, "st.rest", &m->st.rest, &rest, sizeof rest);
+}
 
 QlStatus model_restored(Model *m) { (void)m; return QL_OK; }      /* everything is in st */
 

@@ -26,6 +26,7 @@ enum {
    and P_pinv = P^T (P P^T)^-1 from J_L and r, as LoadLaw computes them. */
 typedef struct {
     int measured;                /* accel_source = "measured" (else "model") */
+    int unused_;                 /* spelled out: no padding, so a state's parameters compare byte for byte */
     double m_L, m_Q, L, g;
     double k_x, k_v, k_R, k_Omega, k_q, k_omega;
     double J[3][3], J_inv[3][3];

@@ -70,6 +70,12 @@ typedef struct Model {
 typedef void (*QlProblemFn)(void *ctx, const char *name, const char *text);
 int model_validate(const Model *m, QlProblemFn problem, void *ctx);
 
+/* Every problem of the model's own part of a restored FMU state, `st`, whose parameters passed
+   model_validate: what set-up derives from the parameters equal, bit for bit, to what it derives from
+   them now, every index in range, the state and memories finite. One call of `problem` each (name:
+   the field, e.g. "st.k"; text: what is wrong with it); returns how many. Pure: changes nothing in m. */
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx);
+
 /* Validate (failing with the first problem), build, set the initial state and publish the
    outputs at m->clock (the start time, set by the host). */
 QlStatus model_setup(Model *m);
@@ -96,6 +102,14 @@ QlStatus ql_fail(Model *m, QlErrorKind kind, const char *fmt, ...)
 /* ql_fail(QL_PARAMETER_ERROR, "parameter '<name>': <text>") */
 QlStatus ql_parameter_error(Model *m, const char *name, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+
+/* Sub-steps one communication step may take (components/plant/params.py MAX_SUBSTEPS) */
+#define QL_MAX_SUBSTEPS 10000000L
+
+/* The number of sub-steps of at most `sub` seconds that cover a step of h (at least 1), as the Python
+   integrators count them, into *count; QL_ERROR with a ParameterError naming `param`, the parameter
+   that sets `sub`, when that is more than QL_MAX_SUBSTEPS (params.py substeps, in its words). */
+QlStatus ql_substeps(Model *m, double h, double sub, const char *param, long *count);
 
 /* Log a warning now. */
 void ql_warn(Model *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

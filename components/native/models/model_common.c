@@ -30,6 +30,24 @@ QlStatus ql_validate_first(Model *m) {
     return model_validate(m, first_problem, m) ? QL_ERROR : QL_OK;
 }
 
+/* -- restored states ---------------------------------------------------------------------------- */
+
+int ql_check_derived(QlProblemFn problem, void *ctx, const char *name, const void *saved, const void *derived,
+                     size_t n) {
+    if (memcmp(saved, derived, n) == 0) return 0;
+    problem(ctx, name, "not what set-up makes of the parameters");
+    return 1;
+}
+
+int ql_check_finite_state(QlProblemFn problem, void *ctx, const char *name, const double *x, size_t n) {
+    for (size_t k = 0; k < n; k++)
+        if (!isfinite(x[k])) {
+            problem(ctx, name, "not finite");
+            return 1;
+        }
+    return 0;
+}
+
 /* -- the Reals of one causality ----------------------------------------------------------------- */
 
 static int is(const QlVariable *v, QlCausality c) { return v->type == QL_REAL && v->causality == c; }

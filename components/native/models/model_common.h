@@ -25,6 +25,14 @@ void ql_scatter(double *reals, QlCausality c, const double *buf);
    member into the generated field of the same variable group, or back */
 #define QL_COPY(dst, src) ((void)sizeof(char[sizeof(dst) == sizeof(src) ? 1 : -1]), memcpy((dst), (src), sizeof(src)))
 
+/* For model_validate_state: 1 with the problem "<name>: not what set-up makes of the parameters" if
+   the n bytes at `saved` differ from `derived` (padding-free data: every byte is a value), else 0 */
+int ql_check_derived(QlProblemFn problem, void *ctx, const char *name, const void *saved, const void *derived,
+                     size_t n);
+
+/* For model_validate_state: 1 with the problem "<name>: not finite" if a value of x[0, n) is NaN or Inf */
+int ql_check_finite_state(QlProblemFn problem, void *ctx, const char *name, const double *x, size_t n);
+
 /* The first Real of causality c in `reals`, in interface order, that is NaN or Inf (NULL: none). */
 const QlVariable *ql_first_not_finite(const Reals *reals, QlCausality c);
 

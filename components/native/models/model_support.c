@@ -37,6 +37,18 @@ QlStatus ql_parameter_error(Model *m, const char *name, const char *fmt, ...) {
     return s;
 }
 
+QlStatus ql_substeps(Model *m, double h, double sub, const char *param, long *count) {
+    double ratio = h / sub;
+    if (!(ratio - 1e-9 <= (double)QL_MAX_SUBSTEPS)) {
+        char a[QL_REPR_MAX], b[QL_REPR_MAX], c[QL_REPR_MAX];
+        return ql_parameter_error(m, param, "sets sub-steps of %s s, so a step of %s s would take %s of them, more "
+                                  "than the %ld one step may take; take shorter steps", ql_repr(sub, a), ql_repr(h, b),
+                                  ql_g(ratio, 3, c), QL_MAX_SUBSTEPS);
+    }
+    *count = (long)fmax(1.0, ceil(ratio - 1e-9));
+    return QL_OK;
+}
+
 void ql_warn(Model *m, const char *fmt, ...) {
     char text[QL_MESSAGE_MAX];
     va_list ap;

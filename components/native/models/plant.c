@@ -278,7 +278,7 @@ static void fill_constants(const Model *m, const Built *b, PlantConstants *k) {
     k->g = m->r.g;
     k->w1 = 1.0 / (2.0 - CBRT2);
     k->w2 = -CBRT2 / (2.0 - CBRT2);
-    k->cable = (Cable){b->k, b->c, m->r.L, m->b.cable_tension_only != 0};
+    k->cable = (Cable){b->k, b->c, m->r.L, m->b.cable_tension_only != 0, 0};
     v3_copy(b->I_L, k->I[0]);
     for (int j = 0; j < N; j++) v3_copy(b->I_Q, k->I[j + 1]);
     memcpy(k->V_L, b->V_L, sizeof b->V_L);
@@ -401,18 +401,33 @@ QlStatus model_setup(Model *m) {
 }
 
 /* CartesianIntegrator.substeps */
-static double substeps(const Model *m, double h) {
-    return fmax(1.0, ceil(h / py_min(m->st.max_step, m->st.h_stable) - 1e-9));
+static QlStatus substeps(Model *m, double h, long *count) {
+    int stable = m->st.h_stable < m->st.max_step;
+    return ql_substeps(m, h, py_min(m->st.max_step, m->st.h_stable), stable ? "cable.k" : "integrator.max_step", count);
 }
 
 QlStatus model_step(Model *m, double t, double h) {
+    long count;
     QlStatus s = check_inputs(m, t);
+    if (s == QL_OK) s = substeps(m, h, &count);
     if (s != QL_OK) return s;
-    double count = substeps(m, h);
-    int code = plant_step(&m->st.k, &m->r, h / count, (long)count, &m->st.s);
+    int code = plant_step(&m->st.k, &m->r, h / (double)count, count, &m->st.s);
     if (code == PLANT_SINGULAR) return ql_fail(m, QL_NUMERICAL_ERROR, "Singular matrix");
     if (code) return ql_fail(m, QL_RUNTIME_ERROR, "components/native/plant.c: failure code %d", code);
     return publish(m, t + h);
+}
+
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    Built b;
+    PlantConstants k;
+    derive(m, &b);
+    memset(&k, 0, sizeof k);
+    fill_constants(m, &b, &k);
+    int bad = ql_check_derived(problem, ctx, "st.k", &m->st.k, &k, sizeof k);
+    bad += ql_check_derived(problem, ctx, "st.max_step", &m->st.max_step, &m->r.integrator_max_step, sizeof(double));
+    bad += ql_check_derived(problem, ctx, "st.h_stable", &m->st.h_stable, &b.h_stable, sizeof(double));
+    bad += ql_check_finite_state(problem, ctx, "st.s", &m->st.s.x_L[0], sizeof m->st.s / sizeof(double));
+    return bad + ql_check_compression(problem, ctx, m->st.compression, N);
 }
 
 /* no direct feedthrough; nothing outside st to rebuild or release */

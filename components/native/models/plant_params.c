@@ -130,6 +130,22 @@ void ql_allocation_pinv(int n, const double r[][3], double *P_pinv) {
         }
 }
 
+int ql_check_compression(QlProblemFn problem, void *ctx, const CompressionEpisode *e, int n) {
+    for (int j = 0; j < n; j++) {
+        char name[64];
+        snprintf(name, sizeof name, "st.compression[%d]", j + 1);
+        if (e[j].pushing != 0 && e[j].pushing != 1) {
+            problem(ctx, name, "pushing is neither 0 nor 1");
+            return 1;
+        }
+        if (!(isfinite(e[j].since) && isfinite(e[j].worst))) {
+            problem(ctx, name, "not finite");
+            return 1;
+        }
+    }
+    return 0;
+}
+
 void ql_note_compression(Model *m, CompressionEpisode *e, int j, double tension, double t) {
     char b[3][QL_REPR_MAX];
     if (tension < 0 && !e->pushing) {

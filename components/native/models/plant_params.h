@@ -32,6 +32,10 @@ void ql_principal(const double J[][3], double I[3], double V[][3]);
    each cable. */
 void ql_note_compression(Model *m, CompressionEpisode *e, int j, double tension, double t);
 
+/* For model_validate_state: the problems of the n cables' episodes in a restored state (flags 0 or 1,
+   times and tensions finite) */
+int ql_check_compression(QlProblemFn problem, void *ctx, const CompressionEpisode *e, int n);
+
 /* QL_OK when every output in o is finite; else fails with block.py check_finite's NumericalError,
    naming the first 4 non-finite outputs in interface order */
 QlStatus ql_plant_outputs_finite(Model *m, const Reals *o, double t);

@@ -606,17 +606,26 @@ QlStatus model_setup(Model *m) {
 }
 
 QlStatus model_step(Model *m, double t, double h) {
+    long count;
     QlStatus status = check_inputs(m, t);
+    if (status == QL_OK) status = ql_substeps(m, h, m->st.p.max_step, "integrator.max_step", &count);
     if (status != QL_OK) return status;
     Drive u = drive_of(&m->r);
-    /* CoordinateIntegrator.substeps; counted in a double, exact for every count a run can reach */
-    double count = fmax(1.0, ceil(h / m->st.p.max_step - 1e-9)), hs = h / count;
-    for (double k = 0; k < count; k++) {
+    double hs = h / (double)count;
+    for (long k = 0; k < count; k++) {
         rk4(&m->st.p, &m->st.s, &u, hs);
         status = retract(m, &m->st.s.c, t + h);
         if (status != QL_OK) return status;
     }
     return publish(m, t + h);
+}
+
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    ReducedParams p;
+    build_params(&m->r, &p);
+    int bad = ql_check_derived(problem, ctx, "st.p", &m->st.p, &p, sizeof p);
+    bad += ql_check_finite_state(problem, ctx, "st.s", m->st.s.v, PR_NX);
+    return bad + ql_check_compression(problem, ctx, m->st.compression, N);
 }
 
 QlStatus model_evaluate(Model *m) {

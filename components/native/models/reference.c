@@ -127,9 +127,8 @@ static double heading_offset(const Model *m, int heading, int tangent, const dou
 
 /* The kernel's parameters: the line's unit direction (else 0), the faded offset ramp_from - path(0)
    (else 0), the faded heading offset */
-static void build(Model *m) {
+static void build(const Model *m, TrajectoryParams *p) {
     const Reals *r = &m->r;
-    TrajectoryParams *p = &m->st.p;
     int kind = ql_choice(m->s.trajectory, TRAJECTORIES), heading = ql_choice(m->s.heading, HEADINGS);
     double norm = v3_norm(r->direction), x0[3], along[2];
     *p = (TrajectoryParams){.kind = kind, .ramp_time = r->ramp_time, .yaw = r->yaw, .speed = r->speed,
@@ -158,11 +157,17 @@ static QlStatus publish(Model *m, double t) {
 QlStatus model_setup(Model *m) {
     QlStatus s = ql_validate_first(m);
     if (s != QL_OK) return s;
-    build(m);
+    build(m, &m->st.p);
     return publish(m, m->clock);
 }
 
 QlStatus model_step(Model *m, double t, double h) { return publish(m, t + h); }
+
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    TrajectoryParams p;
+    build(m, &p);
+    return ql_check_derived(problem, ctx, "st.p", &m->st.p, &p, sizeof p);
+}
 
 QlStatus model_evaluate(Model *m) { (void)m; return QL_OK; }      /* no feedthrough */
 

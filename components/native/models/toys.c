@@ -1,6 +1,7 @@
 /* The toy blocks of components/toys.py in C: closed-form answers that test the FMI layer apart from
    the physics. One file for the three; the build defines which one (TOY_INTEGRATOR, TOY_GAIN,
    TOY_FAULTY) with the layout of that model. */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 
@@ -37,6 +38,7 @@ QlStatus model_setup(Model *m) {
 QlStatus model_step(Model *m, double t, double h) {
 #if defined(TOY_INTEGRATOR)
     (void)t;
+    if (m->i.steps == INT_MAX) return ql_fail(m, QL_RUNTIME_ERROR, "ToyIntegrator: steps would pass %d", INT_MAX);
     m->r.x += m->r.gain * m->r.u * h;
     m->i.steps += 1;
 #elif defined(TOY_GAIN)
@@ -69,6 +71,12 @@ QlStatus model_evaluate(Model *m) {
     (void)m;
 #endif
     return QL_OK;
+}
+
+/* nothing but values: ToyIntegrator's step count is an output, which any value may hold */
+int model_validate_state(const Model *m, QlProblemFn problem, void *ctx) {
+    (void)m, (void)problem, (void)ctx;
+    return 0;
 }
 
 QlStatus model_restored(Model *m) { (void)m; return QL_OK; }

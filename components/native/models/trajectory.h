@@ -11,6 +11,7 @@ typedef struct {
     int kind;
     int tangent;             /* the heading follows the path's tangent (else it is the fixed yaw) */
     int fade;                /* the smooth start fades `offset` out over the ramp */
+    int unused_;             /* spelled out: no padding, so a state's parameters compare byte for byte */
     double ramp_time;        /* 0: no smooth start */
     double yaw, speed, radius, center[3];
     double direction[3];     /* the line's unit direction (0 for the other kinds) */
