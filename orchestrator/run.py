@@ -30,7 +30,7 @@ from .observers import FiniteGuard
 from .results import CSV_NAME, SUMMARY_NAME, CsvRecorder, RecordingError, environment, write_summary
 from .run_folder import remove_previous
 from .scoring import ErrorScores, declared_metrics
-from .signals import Interrupted, StopRequest, name
+from .signals import Interrupted, StopRequest, held, name, taken
 from .scenario import load_scenario
 from .structure import build_structure
 from .timebase import to_seconds
@@ -170,7 +170,11 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
             status = "ok"
     except SimulationError as e:
         error = str(e) + where_set(structure, e)
-        summary["error_headline"] = headline(structure, e)
+        if stop():  # asked to stop during the call that failed: perhaps why it failed
+            status, signum = "interrupted", stop.signum
+            error = f"{_interruption(master, signum)}; meanwhile {error}"
+        else:
+            summary["error_headline"] = headline(structure, e)
     except RecordingError as e:
         error = str(e)
     except KeyboardInterrupt as e:
@@ -181,13 +185,18 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
         error = f"internal error: {type(e).__name__}: {e}"
         raise
     finally:
-        if master is not None:
-            master.collect_warnings()  # also what was logged during a failed call
-        log.finish()
-        summary.update(log.summary())
-        for slave in reversed(list(slaves.values())):
-            slave.close()
-        status, error = _close(folder, summary, observers, host, status, error, _metrics(master, structure, observers[0]))
+        with held():  # a signal now waits for the record to be complete
+            if master is not None:
+                master.collect_warnings()  # also what was logged during a failed call
+            log.finish()
+            summary.update(log.summary())
+            for slave in reversed(list(slaves.values())):
+                slave.close()
+            late = taken()
+            if late is not None and status != "interrupted":  # came while the instances were closed
+                status, signum, error = "interrupted", late, _interruption(master, late) + (f"; {error}" if error else "")
+            status, error = _close(folder, summary, observers, host, status, error,
+                                   _metrics(master, structure, observers[0]))
     return RunResult(status, error, folder, summary, signum, _timings(began, master))
 
 

@@ -8,6 +8,13 @@ out, and so does a second signal while a run is stopping. Either way the command
 the signal's number, as a shell reports a process the signal ended. A signal ignored when the
 process started (nohup, a background job) stays ignored; handlers are installed in the main
 thread only (Python delivers signals there).
+
+C code (an FMI call, the master's C loop) cannot take an exception, and Python runs a handler at
+the first Python code it reaches, which may be a callback the C code calls (the FMU's logger):
+an exception raised there is printed and dropped by ctypes, and the signal is lost. So while C code
+runs (`hold` .. `release`, or `held()`), the handler only records the signal, and the caller acts
+on it when the C code has returned (`act`). The hold is taken by the caller, not by the callback:
+Python may run the handler on entering the callback, before any line of it.
 """
 from __future__ import annotations
 
@@ -16,6 +23,14 @@ import signal
 import threading
 
 ENDING = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class _Holds(threading.local):
+    depth = 0                  # holds open in this thread
+    signum: int | None = None  # the first ending signal that came during them
+
+
+_holds = _Holds()
 
 
 class Interrupted(KeyboardInterrupt):
@@ -54,6 +69,56 @@ class StopRequest:
             self.deferring = False
 
 
+def hold() -> None:
+    """From now until release(), an ending signal is recorded rather than raised: C code runs."""
+    _holds.depth += 1
+
+
+def release() -> int | None:
+    """End the latest hold; on ending the outermost one, the signal recorded during it (taken), else None."""
+    _holds.depth -= 1
+    return taken() if _holds.depth == 0 else None
+
+
+def taken() -> int | None:
+    """The signal recorded so far, which the caller now acts upon (it is recorded no more)."""
+    signum, _holds.signum = _holds.signum, None
+    return signum
+
+
+def record(signum: int) -> None:
+    """Record an ending signal that came where it cannot be raised (the first one counts)."""
+    if _holds.signum is None:
+        _holds.signum = signum
+
+
+def act(signum: int | None) -> None:
+    """Raise Interrupted for a signal that release() gave."""
+    if signum is not None:
+        raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def held():
+    """For the block, ending signals are recorded; one that came is raised as the block ends (unless
+    the block raised already)."""
+    hold()
+    try:
+        yield
+    finally:
+        signum = release()
+    act(signum)
+
+
+def _handle(signum: int, request: StopRequest | None) -> None:
+    if request is not None and request.deferring and request.signum is None:
+        request.signum = signum
+    elif _holds.depth:
+        record(signum)
+    else:
+        raise Interrupted(signum)
+
+
 @contextlib.contextmanager
 def _handling(handler):
     if threading.current_thread() is not threading.main_thread():
@@ -73,15 +138,9 @@ def _handling(handler):
 @contextlib.contextmanager
 def stop_requests():
     """For the block, the ending signals raise Interrupted, or, while the StopRequest yielded is
-    deferred, set it (once: a second one raises)."""
+    deferred, set it (once: a second one raises), or while C code runs, are recorded (hold)."""
     request = StopRequest()
-
-    def handler(signum, frame):
-        if not request.deferring or request.signum is not None:
-            raise Interrupted(signum)
-        request.signum = signum
-
-    with _handling(handler):
+    with _handling(lambda signum, frame: _handle(signum, request)):
         yield request
 
 

@@ -13,6 +13,8 @@ from __future__ import annotations
 import ctypes as C
 from pathlib import Path
 
+from . import signals
+
 
 SOURCE = Path(__file__).with_name("stepper.c")
 BOUND, ROWS, HEARD, CALL, NOT_FINITE = range(5)
@@ -203,8 +205,15 @@ class Stepper:
         try:
             while self.m.value < master.total and (stop is None or not stop()):
                 bound = min(master.total, self.m.value + MOST_STEPS)
-                kind = self.lib.ql_steps(C.byref(self.plan), C.byref(self.m), bound, C.byref(ev))
-                self._returned(kind, ev)
+                signals.hold()  # a signal during the C loop (a second one: the first only asks to stop)
+                try:
+                    kind = self.lib.ql_steps(C.byref(self.plan), C.byref(self.m), bound, C.byref(ev))
+                finally:
+                    signum = signals.release()
+                try:
+                    self._returned(kind, ev)
+                finally:  # raised once the rows the loop recorded are handed over
+                    signals.act(signum)
         finally:
             self.store()
 

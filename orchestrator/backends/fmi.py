@@ -3,12 +3,14 @@
 Each FMU file is extracted once into a private temporary folder, however many instances it has.
 Every call's status is checked (fmpy raises above fmi2Warning); the FMU's own log messages sent
 during a failed call become the error's detail, and those logged with status fmi2Warning are
-handed to the master (`warnings()`). An archive whose entries would land outside its extraction
+handed to the master (`warnings()`). An ending signal that comes during a call is acted upon when
+the call has returned (orchestrator/signals.py): C code cannot take an exception. An archive whose entries would land outside its extraction
 folder is refused before anything is extracted (orchestrator/archive.py).
 """
 from __future__ import annotations
 
 import shutil
+import signal
 import tempfile
 import weakref
 from collections import deque
@@ -16,6 +18,7 @@ import ctypes
 from ctypes import byref
 from pathlib import Path
 
+from .. import signals
 from ..archive import ArchiveError, check_archive, safe_extract
 from ..errors import ScenarioError, SimulationError
 from ..models import CAST, ModelInfo, from_model_description
@@ -110,14 +113,19 @@ class FmuSlave:
         FmuSlave._live[name] = self
         try:
             self._call("fmi2Instantiate", self._fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
-        except SimulationError:
-            self.close()  # unload the library: the master never sees this instance
+        except BaseException:  # failed, or a signal came during the call: the master never sees this instance
+            if getattr(self._fmu, "component", None):
+                self._state = "instantiated"
+            self.close()
             raise
         self._state = "instantiated"
 
     def _logged(self, env, instance, status, category, message):
-        name = instance.decode("utf-8", "replace") if instance else self.name
-        FmuSlave._live.get(name, self)._receive(status, message)
+        try:
+            name = instance.decode("utf-8", "replace") if instance else self.name
+            FmuSlave._live.get(name, self)._receive(status, message)
+        except KeyboardInterrupt as e:  # a handler not ours (ctypes would drop it): the caller acts on it
+            signals.record(e.signum if isinstance(e, signals.Interrupted) else signal.SIGINT)
 
     def _receive(self, status, message):
         serial = FmuSlave.heard.value + 1
@@ -133,8 +141,11 @@ class FmuSlave:
         return out
 
     def _call(self, what: str, fn, *args, **kwargs):
+        """fn(...) with its failure as a SimulationError; an ending signal that came meanwhile raises
+        Interrupted once it has returned, failed or not (the signal may be why it failed)."""
         from fmpy.fmi1 import FMICallException
         mark = FmuSlave.heard.value
+        signals.hold()
         try:
             return fn(*args, **kwargs)
         except FMICallException as e:
@@ -143,6 +154,8 @@ class FmuSlave:
             said = self._said_since(mark)
             raise SimulationError(self.name, f"{what} failed", f"{type(e).__name__}: {e}"
                                   + (f"; {said}" if said else "")) from None
+        finally:
+            signals.act(signals.release())
 
     def failure(self, what: str, status: int, mark: int) -> SimulationError:
         """The error of call `what` that returned `status`, with what the FMU logged after serial `mark`."""

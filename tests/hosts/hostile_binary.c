@@ -1,0 +1,123 @@
+/* An FMU binary that misbehaves around a real one, for the tests of signals that come during an
+   FMI call (tests/reliability/test_reliability_signals.py; tests/support/hostile_fmu.py packs it).
+
+   It is linked against the real binary, real.so beside it: every fmi2 function it does not define
+   is the real one (a library's dependencies answer dlsym on its handle). The functions below pass
+   the call on too, except that one chosen call first misbehaves as hostile.txt beside the binary
+   says, in one line
+
+       FUNCTION NTH ACT MARKER
+
+   FUNCTION: Instantiate, ExitInitializationMode, DoStep or Terminate; NTH: its nth call in the
+   process (from 1); MARKER: a file written when the act begins (what a test waits for); ACT:
+       raise:N   raise signal N in this process, then log three messages: the signal comes as C code
+                 runs and Python first sees it inside the logger callback
+       wait      sleep until a signal interrupts the sleep, then log three messages
+       block     sleep and never return: no signal ends the call
+   The messages are fmi2Warning "hostile: message K of 3 after the signal". */
+#define _GNU_SOURCE   /* dladdr */
+#include <dlfcn.h>
+#include <errno.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+
+/* leave.py tells a native binary by these bytes: this one embeds no Python either */
+__attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no Python inside";
+
+static struct {
+    int loaded;
+    char function[64], act[32], marker[PATH_MAX];
+    long nth, calls;
+    void *real;
+    fmi2CallbackFunctions cb;
+    char name[256];
+} hostile;
+
+static void load(void) {
+    if (hostile.loaded) return;
+    hostile.loaded = 1;
+    Dl_info me;
+    if (!dladdr((void *)load, &me)) abort();
+    char dir[PATH_MAX], path[PATH_MAX + 16];
+    snprintf(dir, sizeof dir, "%s", me.dli_fname);
+    char *slash = strrchr(dir, '/');
+    if (slash) *slash = '\0';
+    snprintf(path, sizeof path, "%s/real.so", dir);
+    hostile.real = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!hostile.real) abort();
+    snprintf(path, sizeof path, "%s/hostile.txt", dir);
+    FILE *f = fopen(path, "r");
+    if (!f || fscanf(f, "%63s %ld %31s %4095s", hostile.function, &hostile.nth, hostile.act, hostile.marker) != 4)
+        abort();
+    fclose(f);
+}
+
+static void *real(const char *function) {
+    load();
+    void *fn = dlsym(hostile.real, function);
+    if (!fn) abort();
+    return fn;
+}
+
+static void say(const char *text) {
+    FILE *f = fopen(hostile.marker, "w");
+    if (f) { fputs(text, f); fclose(f); }
+}
+
+static void log_three(void) {
+    for (int k = 1; k <= 3; k++)
+        if (hostile.cb.logger)
+            hostile.cb.logger(hostile.cb.componentEnvironment, hostile.name, fmi2Warning, "logStatusWarning",
+                              "hostile: message %d of 3 after the signal", k);
+}
+
+/* the chosen call misbehaves; any other returns at once */
+static void misbehave(const char *function) {
+    load();
+    if (strcmp(function, hostile.function) != 0 || ++hostile.calls != hostile.nth) return;
+    struct timespec long_sleep = {1000, 0};
+    if (strncmp(hostile.act, "raise:", 6) == 0) {
+        say("raising\n");
+        raise(atoi(hostile.act + 6));
+    } else if (strcmp(hostile.act, "wait") == 0) {
+        say("sleeping until a signal\n");
+        while (nanosleep(&long_sleep, NULL) == 0) {}
+    } else {
+        say("blocking\n");
+        for (;;) nanosleep(&long_sleep, NULL);
+    }
+    log_three();
+}
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean logging) {
+    fmi2InstantiateTYPE *next = (fmi2InstantiateTYPE *)real("fmi2Instantiate");
+    if (functions) hostile.cb = *functions;
+    snprintf(hostile.name, sizeof hostile.name, "%s", name ? name : "");
+    misbehave("Instantiate");
+    return next(name, type, guid, resources, functions, visible, logging);
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    fmi2ExitInitializationModeTYPE *next = (fmi2ExitInitializationModeTYPE *)real("fmi2ExitInitializationMode");
+    misbehave("ExitInitializationMode");
+    return next(c);
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
+    fmi2DoStepTYPE *next = (fmi2DoStepTYPE *)real("fmi2DoStep");
+    misbehave("DoStep");
+    return next(c, t, h, no_prior);
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    fmi2TerminateTYPE *next = (fmi2TerminateTYPE *)real("fmi2Terminate");
+    misbehave("Terminate");
+    return next(c);
+}
