@@ -9,6 +9,9 @@ failure's first line for people is summary.json's error_headline (failure.py).
 The run holds its folder's lock (lock.py) from before it touches a file to after its last one: it
 first removes the files of the run before (run_folder.py), then writes its own. Given a StopRequest
 (signals.py), it stops at the first base step boundary after the request, with status interrupted.
+A signal that comes during an FMI call is acted upon when the call returns (signals.py: C code
+cannot take an exception): before the stepping it ends the run there, while stepping it is such a
+request. The closing (instances terminated and freed, the summary written) is not cut short by one.
 """
 from __future__ import annotations
 
@@ -194,7 +197,8 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
                 slave.close()
             late = taken()
             if late is not None and status != "interrupted":  # came while the instances were closed
-                status, signum, error = "interrupted", late, _interruption(master, late) + (f"; {error}" if error else "")
+                status, signum = "interrupted", late
+                error = _interruption(master, late) + (f"; {error}" if error else "")
             status, error = _close(folder, summary, observers, host, status, error,
                                    _metrics(master, structure, observers[0]))
     return RunResult(status, error, folder, summary, signum, _timings(began, master))

@@ -4,8 +4,9 @@ Each FMU file is extracted once into a private temporary folder, however many in
 Every call's status is checked (fmpy raises above fmi2Warning); the FMU's own log messages sent
 during a failed call become the error's detail, and those logged with status fmi2Warning are
 handed to the master (`warnings()`). An ending signal that comes during a call is acted upon when
-the call has returned (orchestrator/signals.py): C code cannot take an exception. An archive whose entries would land outside its extraction
-folder is refused before anything is extracted (orchestrator/archive.py).
+the call has returned (orchestrator/signals.py): C code cannot take an exception. An archive whose
+entries would land outside its extraction folder is refused before anything is extracted
+(orchestrator/archive.py).
 """
 from __future__ import annotations
 

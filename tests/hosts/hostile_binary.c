@@ -10,10 +10,9 @@
 
    FUNCTION: Instantiate, ExitInitializationMode, DoStep or Terminate; NTH: its nth call in the
    process (from 1); MARKER: a file written when the act begins (what a test waits for); ACT:
-       raise:N   raise signal N in this process, then log three messages: the signal comes as C code
-                 runs and Python first sees it inside the logger callback
+       raise:N[,N...]  raise signal N (then each next one) in this process, then log three messages: the
+                 signal comes as C code runs and Python first sees it inside the logger callback
        wait      sleep until a signal interrupts the sleep, then log three messages
-       block     sleep and never return: no signal ends the call
    The messages are fmi2Warning "hostile: message K of 3 after the signal". */
 #define _GNU_SOURCE   /* dladdr */
 #include <dlfcn.h>
@@ -84,13 +83,12 @@ static void misbehave(const char *function) {
     struct timespec long_sleep = {1000, 0};
     if (strncmp(hostile.act, "raise:", 6) == 0) {
         say("raising\n");
-        raise(atoi(hostile.act + 6));
+        for (char *next = hostile.act + 5; *next == ':' || *next == ',';) raise((int)strtol(next + 1, &next, 10));
     } else if (strcmp(hostile.act, "wait") == 0) {
         say("sleeping until a signal\n");
         while (nanosleep(&long_sleep, NULL) == 0) {}
     } else {
-        say("blocking\n");
-        for (;;) nanosleep(&long_sleep, NULL);
+        abort();
     }
     log_three();
 }

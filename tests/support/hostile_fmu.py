@@ -1,6 +1,6 @@
 """FMUs whose chosen FMI call misbehaves (tests/hosts/hostile_binary.c): a real FMU of the suite's
-build with its binary wrapped, so that the call blocks, raises a signal inside the FMU, or sleeps
-until a signal comes, and then logs, before the real call goes on."""
+build with its binary wrapped, so that the call raises a signal inside the FMU, or sleeps until a
+signal comes, and then logs, before the real call goes on."""
 from __future__ import annotations
 
 import shutil
@@ -22,7 +22,7 @@ def compile_shim(folder: Path, real_binary: Path) -> Path:
 
 def hostile(fmu: Path, out: Path, shim_folder: Path, function: str, act: str, marker: Path, nth: int = 1) -> Path:
     """A copy of `fmu` at `out` whose `function` (e.g. "ExitInitializationMode") misbehaves with
-    `act` ("raise:15", "wait", "block") at its nth call, writing `marker` when it begins."""
+    `act` ("raise:15", "wait") at its nth call, writing `marker` when it begins."""
     with zipfile.ZipFile(fmu) as z:
         entries = {i.filename: z.read(i) for i in z.infolist() if not i.is_dir()}
     [binary] = [name for name in entries if name.startswith(f"{BINARIES}/") and name.endswith(".so")]
