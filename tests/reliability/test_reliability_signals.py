@@ -84,8 +84,8 @@ def clean_csv(tmp_path_factory, toy_fmus):
     return csv
 
 
-def _run(sc, out):
-    return cli_children.quadload("run", sc, "--out", out, logs=out.with_name("log"))
+def _run(sc, out, *more):
+    return cli_children.quadload("run", sc, "--out", out, *more, logs=out.with_name("log"))
 
 
 def _wait_for(marker, child) -> None:
@@ -176,6 +176,17 @@ def test_a_second_signal_during_the_c_loop_ends_it_once_its_rows_are_handed_over
     assert summary["error"] == "interrupted by SIGTERM at t = 0.5 s" and summary["warnings"][-3:] == SAID
     csv = (out / "results.csv").read_bytes()
     assert csv.count(b"\n") == 52 and clean_csv(("integrator.x", "gain.y")).startswith(csv)
+
+
+def test_a_signal_while_a_failed_run_closes_its_instances_ends_it_interrupted_with_the_failure_kept(tmp_path, loop):
+    """The integrator overflows in its second step (gain 1e300): the run fails, and closing it calls
+    fmi2Terminate, where the FMU raises SIGTERM and logs; the closing goes on to the end."""
+    sc, _ = loop("Terminate", f"raise:{int(signal.SIGTERM)}")
+    out = tmp_path / "out"
+    summary = _ended(_run(sc, out, "--set", "integrator.gain=1e300"), out, signal.SIGTERM)
+    assert summary["error"] == ("interrupted by SIGTERM at t = 0.01 s; instance 'integrator': output x is inf at "
+                                "t = 0.02 s: it feeds gain.u")
+    assert (out / "results.csv").read_bytes().count(b"\n") == 3  # the header, the rows at t = 0 and 0.01 s
 
 
 def test_a_signal_during_a_hold_is_recorded_and_raised_when_the_hold_ends():
