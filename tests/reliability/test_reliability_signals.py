@@ -151,11 +151,10 @@ def test_sigterm_while_a_step_sleeps_with_the_master_stepping_in_python(tmp_path
     assert csv.count(b"\n") == 52 and clean_csv(record).startswith(csv)
 
 
-@pytest.mark.parametrize("function, signum, at", [
-    ("ExitInitializationMode", signal.SIGTERM, 0.0),
+@pytest.mark.parametrize("function, signum, at", [  # SIGTERM in initialisation: the sleeping FMU above
     ("ExitInitializationMode", signal.SIGINT, 0.0),
     ("Terminate", signal.SIGHUP, 1.0),
-], ids=["initialisation-SIGTERM", "initialisation-SIGINT", "termination-SIGHUP"])
+], ids=["initialisation-SIGINT", "termination-SIGHUP"])
 def test_a_signal_that_python_first_sees_in_the_logger_callback_ends_the_run(tmp_path, loop, function, signum, at):
     """The FMU raises the signal, then logs: Python runs its handler on entering the logger callback,
     which only records it; the run ends interrupted once the call has returned."""
