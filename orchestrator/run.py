@@ -9,6 +9,9 @@ failure's first line for people is summary.json's error_headline (failure.py).
 The run holds its folder's lock (lock.py) from before it touches a file to after its last one: it
 first removes the files of the run before (run_folder.py), then writes its own. Given a StopRequest
 (signals.py), it stops at the first base step boundary after the request, with status interrupted.
+A signal that comes during an FMI call is acted upon when the call returns (signals.py: C code
+cannot take an exception): before the stepping it ends the run there, while stepping it is such a
+request. The closing (instances terminated and freed, the summary written) is not cut short by one.
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ from .observers import FiniteGuard
 from .results import CSV_NAME, SUMMARY_NAME, CsvRecorder, RecordingError, environment, write_summary
 from .run_folder import remove_previous
 from .scoring import ErrorScores, declared_metrics
-from .signals import Interrupted, StopRequest, name
+from .signals import Interrupted, StopRequest, held, name, taken
 from .scenario import load_scenario
 from .structure import build_structure
 from .timebase import to_seconds
@@ -170,7 +173,11 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
             status = "ok"
     except SimulationError as e:
         error = str(e) + where_set(structure, e)
-        summary["error_headline"] = headline(structure, e)
+        if stop():  # asked to stop during the call that failed: perhaps why it failed
+            status, signum = "interrupted", stop.signum
+            error = f"{_interruption(master, signum)}; meanwhile {error}"
+        else:
+            summary["error_headline"] = headline(structure, e)
     except RecordingError as e:
         error = str(e)
     except KeyboardInterrupt as e:
@@ -181,13 +188,19 @@ def _execute(structure, host, folder: Path, summary: dict, observers: list, bega
         error = f"internal error: {type(e).__name__}: {e}"
         raise
     finally:
-        if master is not None:
-            master.collect_warnings()  # also what was logged during a failed call
-        log.finish()
-        summary.update(log.summary())
-        for slave in reversed(list(slaves.values())):
-            slave.close()
-        status, error = _close(folder, summary, observers, host, status, error, _metrics(master, structure, observers[0]))
+        with held():  # a signal now waits for the record to be complete
+            if master is not None:
+                master.collect_warnings()  # also what was logged during a failed call
+            log.finish()
+            summary.update(log.summary())
+            for slave in reversed(list(slaves.values())):
+                slave.close()
+            late = taken()
+            if late is not None and status != "interrupted":  # came while the instances were closed
+                status, signum = "interrupted", late
+                error = _interruption(master, late) + (f"; {error}" if error else "")
+            status, error = _close(folder, summary, observers, host, status, error,
+                                   _metrics(master, structure, observers[0]))
     return RunResult(status, error, folder, summary, signum, _timings(began, master))
 
 
