@@ -155,8 +155,16 @@ class Block:
         if not self.initialized:
             raise CallingSequenceError(f"{self.interface.model_name}: do_step before initialisation")
         self.do_step(t, h)
+        self.check_outputs(t + h)
         self._stale = False     # do_step leaves the outputs consistent with the present inputs
         self.stepped = True
+
+    def check_outputs(self, t: float) -> None:
+        """A step ends with finite Real outputs, or fails naming the first that is not (a host reads them
+        as given: a NaN passed on is a wrong result with no one told)."""
+        for v in self.interface.variables:
+            if v.causality == "output" and v.type == "Real" and not math.isfinite(self.values[v.name]):
+                raise NumericalError(f"{self.interface.model_name}: output {v.name} is not finite at t = {t}")
 
     # -- to implement -------------------------------------------------------------
     def setup(self, start_time: float) -> None:

@@ -40,6 +40,9 @@ def main(argv=None) -> int:
                          f"{QUADROTORS.start} to {QUADROTORS.stop - 1}; those of 4 are the plain ones)")
     ap.add_argument("--flavour", choices=FLAVOURS, default="native",
                     help="native: C model, no Python needed (default); python: pythonfmu around the Python block")
+    ap.add_argument("--sanitized", action="store_true",
+                    help="also build the binary of each registered model (not those sized by --quadrotors) with "
+                         "AddressSanitizer and UBSan into the build cache (what the tests' hostile-input campaign loads)")
     args = ap.parse_args(argv)
     unknown = [n for n in args.only or () if not known(n)]
     if unknown:
@@ -50,6 +53,9 @@ def main(argv=None) -> int:
     for name in dict.fromkeys([*(args.only or FMUS), *sized]):
         try:
             print(build_one(name, args.out, flavour=args.flavour))
+            if args.sanitized and args.flavour == "native" and name in FMUS:
+                from .native_build import sanitized_binary
+                print(sanitized_binary(name))
         except Exception as e:  # build the others, then fail
             failed.append(name)
             print(f"{name}: build failed: {type(e).__name__}: {e}", file=sys.stderr)

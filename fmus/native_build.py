@@ -36,6 +36,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-fast-math", "-ffp-contract=off",
           "-Wall")
 LIBS = ("-lm",)
+# the tests' build of a model: AddressSanitizer and UBSan, every finding fatal (the hosts that load it
+# are built with the same flags, so that the sanitizers' runtime comes first)
+SANITIZE = ("-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
 # C files every model links: the model API's helpers, Python's text rules, the shared checks, the file reader
 COMMON = ("models/model_support.c", "models/model_common.c", "models/py_text.c", "models/text_file.c")
 # a kernel (components/native/<x>.c) sits in the flat sources/ as kernel_<x>.c: its model may share its name
@@ -122,9 +125,10 @@ def guid_of(sources: dict[str, bytes]) -> str:
     return line.split('"')[1].strip("{}")
 
 
-def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None) -> Path:
+def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None, flags: tuple = ()) -> Path:
     """Compile `sources` into dest (a shared library exporting the fmi2 functions); units: the
-    translation units, default every .c file (a file that includes another names fewer)."""
+    translation units, default every .c file (a file that includes another names fewer); flags
+    after CFLAGS (SANITIZE)."""
     with tempfile.TemporaryDirectory(prefix=f"quadload_{name}_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
@@ -132,7 +136,7 @@ def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None)
             (src / file).write_bytes(data)
         c_files = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
         # compiled from the folder by bare names: the binary holds no path of this machine
-        cmd = [compiler(), *CFLAGS, f"-I{fmi_headers()}", "-I.", "-o", "out.so", *c_files, *LIBS]
+        cmd = [compiler(), *CFLAGS, *flags, f"-I{fmi_headers()}", "-I.", "-o", "out.so", *c_files, *LIBS]
         r = subprocess.run(cmd, cwd=src, capture_output=True, text=True)
         if r.returncode:
             raise NativeUnavailable(f"compiling the {name} FMU failed:\n{r.stderr.strip()}")
@@ -198,11 +202,18 @@ def cached_build(name: str, root: Path = ROOT) -> Path:
     return cached(path, lambda dest: write_zip(dest, fmu_entries(name, root)))
 
 
-def cached_library(name: str, sources: dict[str, bytes], units) -> Path:
-    """A shared library of `sources` (flat, as an FMU's sources/; translation units `units`) in the
-    build cache beside the FMUs, keyed by their hash, the flags, the compiler and the platform."""
-    h = hashlib.sha256(repr((CFLAGS, LIBS, compiler(), platform_folder(), platform.machine(), sorted(units))).encode())
+def cached_library(name: str, sources: dict[str, bytes], units=None, flags: tuple = ()) -> Path:
+    """A shared library of `sources` (flat, as an FMU's sources/; translation units `units`, default
+    every .c file) in the build cache beside the FMUs, keyed by their hash, the flags, the compiler and
+    the platform."""
+    units = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
+    h = hashlib.sha256(repr((CFLAGS, flags, LIBS, compiler(), platform_folder(), platform.machine(), units)).encode())
     for file in sorted(sources):
         h.update(file.encode() + b"\0" + sources[file] + b"\0")
     path = fmu_cache().parent / "libraries" / f"{name}_{h.hexdigest()[:16]}{library_suffix()}"
-    return cached(path, lambda dest: _atomically(dest, lambda tmp: compile_binary(name, sources, tmp, units)))
+    return cached(path, lambda dest: _atomically(dest, lambda tmp: compile_binary(name, sources, tmp, units, flags)))
+
+
+def sanitized_binary(name: str, root: Path = ROOT) -> Path:
+    """The binary of the FMU `name` built from its own sources/ with SANITIZE, in the build cache."""
+    return cached_library(f"{name}_sanitized", source_files(name, root), flags=SANITIZE)

@@ -502,6 +502,7 @@ static Model *source(Instance *c, const QlVariable *v, const char *where) {
     if (c->f.stale && c->m.initialized && MODEL_FEEDTHROUGH && c->f.mode == MODE_STEP) {
         c->f.stale = 0;
         QlStatus s = model_evaluate(&c->m);
+        if (s == QL_OK) s = ql_check_outputs(&c->m, c->m.clock);
         if (s != QL_OK) {
             failed(c, where, QL_ERROR);
             return NULL;
@@ -613,6 +614,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
         return say(c, fmi2Error, "%s: do_step(t=%s, h=%s) ends at a time a double cannot hold (t + h %s)",
                    MODEL_IDENTIFIER, ql_repr(t, rt), ql_repr(h, rh), t + h == t ? "rounds to t" : "overflows");
     QlStatus s = model_step(&c->m, t, h);
+    if (s == QL_OK) s = ql_check_outputs(&c->m, t + h);
     if (s != QL_OK) {
         char where[2 * QL_REPR_MAX + 32];
         snprintf(where, sizeof where, "do_step(t=%s, h=%s)", ql_repr(t, rt), ql_repr(h, rh));

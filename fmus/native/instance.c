@@ -3,6 +3,8 @@
    is public, so every field behind it is checked here as untrusted input. */
 #include "instance.h"
 
+#include "model_common.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -33,16 +35,16 @@ static void parameter_problem(void *ctx, const char *name, const char *text) {
 static void state_problem(void *ctx, const char *name, const char *text) { note(ctx, "%s: %s", name, text); }
 
 static int flag(Problems *p, const char *name, long long x) {
-    return x == 0 || x == 1 ? 0 : note(p, "%s is %lld; a flag is 0 or 1", name, x);
+    return x == 0 || x == 1 ? 0 : note(p, "%s: %lld; a flag is 0 or 1", name, x);
 }
 
 static int finite_time(Problems *p, const char *name, double x) {
-    return isfinite(x) ? 0 : note(p, "%s is not a finite time", name);
+    return isfinite(x) ? 0 : note(p, "%s: not a finite time", name);
 }
 
 static int flow_problem(Problems *p, const Flow *f, const Model *m) {
-    if (f->mode >= N_MODES) return note(p, "mode is %lu; a state's mode is 0 to %d", (unsigned long)f->mode, N_MODES - 1);
-    if (f->unused_) return note(p, "unused_ is %ld; it is 0", (long)f->unused_);
+    if (f->mode >= N_MODES) return note(p, "mode: %lu; a state's mode is 0 to %d", (unsigned long)f->mode, N_MODES - 1);
+    if (f->unused_) return note(p, "unused_: %ld; it is 0", (long)f->unused_);
     int bad = flag(p, "failed", f->failed) + flag(p, "stale", f->stale);
     bad += finite_time(p, "start_time", f->start_time) + finite_time(p, "clock", m->clock);
     bad += flag(p, "initialized", m->initialized) + flag(p, "stepped", m->stepped);
@@ -51,8 +53,8 @@ static int flow_problem(Problems *p, const Flow *f, const Model *m) {
     /* set-up makes a model initialised and the instance in step mode, which it leaves only to terminate;
        an error may come before set-up or after it */
     int want = f->mode == MODE_STEP || f->mode == MODE_TERMINATED ? 1 : f->mode == MODE_ERROR ? m->initialized : 0;
-    if (m->initialized != want) return note(p, "initialized is %d in %s", m->initialized, QL_MODE_NAMES[f->mode]);
-    if (m->stepped && !m->initialized) return note(p, "stepped is 1 in a model not initialised");
+    if (m->initialized != want) return note(p, "initialized: %d in %s", m->initialized, QL_MODE_NAMES[f->mode]);
+    if (m->stepped && !m->initialized) return note(p, "stepped: 1 in a model not initialised");
     return 0;
 }
 
@@ -67,9 +69,16 @@ static int values_problem(Problems *p, const Model *m) {
         const QlVariable *v = &QL_VARIABLES[vr];
         if (v->type == QL_BOOLEAN && flag(p, v->name, BOOLEANS(m)[v->slot])) return 1;
         if (v->type == QL_STRING && !memchr(STRINGS(m)[v->slot], '\0', QL_STRING_MAX))
-            return note(p, "%s is not a terminated string of at most %d bytes", v->name, QL_STRING_MAX - 1);
+            return note(p, "%s: not a terminated string of at most %d bytes", v->name, QL_STRING_MAX - 1);
     }
     return 0;
+}
+
+QlStatus ql_check_outputs(Model *m, double t) {
+    const QlVariable *v = ql_first_not_finite(&m->r, QL_OUTPUT);
+    char b[QL_REPR_MAX];
+    return v ? ql_fail(m, QL_NUMERICAL_ERROR, "%s: output %s is not finite at t = %s", MODEL_IDENTIFIER, v->name,
+                       ql_repr(t, b)) : QL_OK;
 }
 
 int ql_state_problem(const Flow *f, const Model *m, char *why, size_t size) {

@@ -32,4 +32,8 @@ typedef struct {
    0, or 1 with the first problem in `why`, naming the field. */
 int ql_state_problem(const Flow *f, const Model *m, char *why, size_t size);
 
+/* After a step to t or an evaluation: QL_OK when every Real output is finite, else a NumericalError
+   naming the first that is not (components/block.py check_outputs, in its words) */
+QlStatus ql_check_outputs(Model *m, double t);
+
 #endif

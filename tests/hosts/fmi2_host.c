@@ -13,9 +13,16 @@
    serialises it; after the run it restores the saved state into the same instance and runs the
    second half again, then deserialises the bytes into a fresh instance and runs it there. Both
    reruns must reproduce the first run bit for bit.
-   Exit status: 0 all went well, 1 an FMI call failed, 2 usage, 3 a rerun differed. */
+   With --hostile N:SEED the run is a campaign instead: at the halfway state it feeds the FMU
+   crafted, mutated and random states and absurd steps, and prints how each was received (below,
+   hostile()). Exit status: 0 all went well, 1 an FMI call failed, 2 usage, 3 a rerun differed,
+   4 the FMU took a hostile input badly (accepted it and then stepped to a non-finite output, or
+   refused it without saying why, or could not go on from a good state after it). */
 #include <dlfcn.h>
+#include <float.h>
+#include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -61,7 +68,13 @@ typedef struct {
     long steps, half;
     Var *start, *set, *out;
     int nstart, nset, nout;
+    long hostile;               /* --hostile N:SEED: N states of each kind */
+    uint64_t seed;
 } Run;
+
+/* --hostile: the logger keeps the last message instead of printing it */
+static int quiet;
+static char last_message[4096];
 
 static const char *status_name(fmi2Status s)
 {
@@ -74,6 +87,12 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
 {
     va_list ap;
     (void)env;
+    if (quiet) {
+        va_start(ap, message);
+        vsnprintf(last_message, sizeof last_message, message, ap);
+        va_end(ap);
+        return;
+    }
     fprintf(stderr, "[%s] %s %s: ", instance ? instance : "?", status_name(status), category ? category : "");
     va_start(ap, message);
     vfprintf(stderr, message, ap);
@@ -338,11 +357,211 @@ static void print_csv(const Run *run, const double *rows)
     }
 }
 
+/* -- --hostile: what a host may hand an FMU ------------------------------------------------------ */
+
+#define HEADER_BYTES 48          /* a state's magic, size and GUID, which are public; its flow follows */
+#define FLOW_END (HEADER_BYTES + 24)   /* mode, failed, stale, a spare word, the start time */
+#define MAX_FIELDS 64
+
+/* how the states of one kind were received: refused (by field named), restored and stepped, restored
+   and the step refused */
+typedef struct {
+    long refused, stepped, step_failed;
+    int nfields;
+    char field[MAX_FIELDS][48];
+    long count[MAX_FIELDS];
+} Tally;
+
+typedef struct {
+    const Run *run;
+    fmi2Component c;
+    fmi2FMUstate good;
+    double t;                   /* the good state's time */
+    double *row;
+} Campaign;
+
+static uint64_t next_random(uint64_t *x)      /* xorshift64* */
+{
+    *x ^= *x >> 12;
+    *x ^= *x << 25;
+    *x ^= *x >> 27;
+    return *x * 2685821657736338717ull;
+}
+
+/* what a refusal's message names: the field after "not valid: ", else the message's start */
+static void tally_refusal(Tally *t, const char *message)
+{
+    const char *at = strstr(message, "not valid: ");
+    char name[48];
+    int k;
+    size_t n;
+    at = at ? at + strlen("not valid: ") : message;
+    n = strcspn(at, ":;(");
+    n = n < sizeof name - 1 ? n : sizeof name - 1;
+    memcpy(name, at, n);
+    name[n] = '\0';
+    for (k = 0; k < t->nfields && strcmp(t->field[k], name); k++)
+        ;
+    if (k == t->nfields && k < MAX_FIELDS)
+        strcpy(t->field[t->nfields++], name);
+    if (k < MAX_FIELDS)
+        t->count[k]++;
+    t->refused++;
+}
+
+static int outputs_finite(const Campaign *g)
+{
+    int k;
+    if (!get_vars(g->run->api, g->c, g->run->out, g->run->nout, g->row))
+        return 0;
+    for (k = 0; k < g->run->nout; k++)
+        if (!isfinite(g->row[k]))
+            return 0;
+    return 1;
+}
+
+/* back to the good state, and one step from it that must succeed */
+static int recover(const Campaign *g)
+{
+    const Api *api = g->run->api;
+    return api->SetFMUstate(g->c, g->good) == fmi2OK && api->DoStep(g->c, g->t, g->run->step, fmi2False) == fmi2OK
+        && outputs_finite(g) && api->SetFMUstate(g->c, g->good) == fmi2OK;
+}
+
+/* The state `bytes` deserialised and set, then stepped if it was taken; 0, or 4 with the reason */
+static int try_state(const Campaign *g, const fmi2Byte *bytes, size_t size, Tally *t, const char *label)
+{
+    const Api *api = g->run->api;
+    fmi2FMUstate state = NULL;
+    fmi2Status s;
+    last_message[0] = '\0';
+    s = api->DeSerializeFMUstate(g->c, bytes, size, &state);
+    if (s == fmi2OK) {
+        s = api->SetFMUstate(g->c, state);
+        api->FreeFMUstate(g->c, &state);
+    }
+    if (s != fmi2OK) {
+        if (s != fmi2Error || !last_message[0]) {
+            fprintf(stderr, "fmi2_host: %s state: refused with fmi2%s, saying \"%s\"\n", label, status_name(s),
+                    last_message);
+            return 4;
+        }
+        tally_refusal(t, last_message);
+    } else {
+        last_message[0] = '\0';
+        s = api->DoStep(g->c, g->t, g->run->step, fmi2False);
+        if (s == fmi2OK && !outputs_finite(g)) {
+            fprintf(stderr, "fmi2_host: %s state: restored, and the step from it gave a non-finite output\n", label);
+            return 4;
+        }
+        if (s != fmi2OK && !last_message[0]) {
+            fprintf(stderr, "fmi2_host: %s state: restored, and the step from it was fmi2%s with no message\n", label,
+                    status_name(s));
+            return 4;
+        }
+        if (s == fmi2OK)
+            t->stepped++;
+        else
+            t->step_failed++;
+    }
+    if (!recover(g)) {
+        fprintf(stderr, "fmi2_host: after a %s state, the good state no longer steps: %s\n", label, last_message);
+        return 4;
+    }
+    return 0;
+}
+
+static void print_tally(const char *label, const Tally *t)
+{
+    int k;
+    printf("%s: refused %ld, stepped %ld, step failed %ld; refused for:", label, t->refused, t->stepped, t->step_failed);
+    for (k = 0; k < t->nfields; k++)
+        printf("%s %s %ld", k ? "," : "", t->field[k], t->count[k]);
+    printf("\n");
+}
+
+/* One absurd step from the good state: "step t=T h=H: STATUS finite|not finite|-: message" */
+static void absurd_step(const Campaign *g, double t, double h)
+{
+    fmi2Status s;
+    last_message[0] = '\0';
+    g->run->api->SetFMUstate(g->c, g->good);
+    s = g->run->api->DoStep(g->c, t, h, fmi2False);
+    printf("step t=%.17g h=%.17g: %s %s: %s\n", t, h, status_name(s),
+           s == fmi2OK ? (outputs_finite(g) ? "finite" : "not finite") : "-", last_message);
+}
+
+/* The campaign: at the halfway state, the crafted state (mode 0x10000000), N states with 1-4 bytes
+   of the good one's body changed, N with random model bytes behind the good header and flow, and
+   absurd steps */
+static int hostile(const Run *run, double *rows)
+{
+    const Api *api = run->api;
+    Campaign g = {run, NULL, NULL, run->half * run->step, rows};
+    fmi2Byte *good = NULL, *bytes = NULL;
+    size_t size = 0;
+    uint64_t x = run->seed * 2 + 1;
+    Tally crafted = {0}, mutated = {0}, random = {0};
+    int status = 1;
+    long k;
+    quiet = 1;
+    g.c = instantiate(run, "a");
+    if (!g.c || !initialise(run, g.c, rows) || !steps(run, g.c, 0, run->half, rows, run->half, NULL)
+        || !ok(api->GetFMUstate(g.c, &g.good), "fmi2GetFMUstate") || !serialise(api, g.c, g.good, &good, &size))
+        goto done;
+    bytes = malloc(size);
+    status = 0;
+    memcpy(bytes, good, size);
+    bytes[HEADER_BYTES + 3] = 0x10;                 /* mode 0x10000000, little-endian */
+    bytes[HEADER_BYTES] = bytes[HEADER_BYTES + 1] = bytes[HEADER_BYTES + 2] = 0;
+    status = try_state(&g, bytes, size, &crafted, "crafted");
+    print_tally("crafted", &crafted);
+    for (k = 0; !status && k < run->hostile; k++) {
+        int changes = 1 + (int)(next_random(&x) % 4), j;
+        memcpy(bytes, good, size);
+        for (j = 0; j < changes; j++)
+            bytes[HEADER_BYTES + next_random(&x) % (size - HEADER_BYTES)] = (fmi2Byte)(next_random(&x) >> 56);
+        status = try_state(&g, bytes, size, &mutated, "mutated");
+    }
+    print_tally("mutated", &mutated);
+    for (k = 0; !status && k < run->hostile; k++) {
+        size_t j;
+        memcpy(bytes, good, FLOW_END);
+        for (j = FLOW_END; j < size; j++)
+            bytes[j] = (fmi2Byte)(next_random(&x) >> 56);
+        status = try_state(&g, bytes, size, &random, "random");
+    }
+    print_tally("random", &random);
+    if (!status) {
+        absurd_step(&g, g.t, 1e19);
+        absurd_step(&g, g.t, 1e300);
+        absurd_step(&g, g.t, DBL_MAX);
+        absurd_step(&g, 1e20, 1e-3);                /* t + h == t */
+    }
+done:
+    free(bytes);
+    free(good);
+    if (g.c) {
+        if (g.good)
+            api->FreeFMUstate(g.c, &g.good);
+        api->FreeInstance(g.c);
+    }
+    return status;
+}
+
 static int options(int argc, char **argv, Run *run)
 {
     int k;
     for (k = 6; k + 1 < argc; k += 2) {
-        if (!strcmp(argv[k], "--start"))
+        if (!strcmp(argv[k], "--hostile")) {
+            char *end;
+            run->hostile = strtol(argv[k + 1], &end, 10);
+            if (*end != ':' || run->hostile < 0)
+                return 0;
+            run->seed = strtoull(end + 1, &end, 10);
+            if (*end)
+                return 0;
+        } else if (!strcmp(argv[k], "--start"))
             run->nstart = parse_vars(argv[k + 1], 1, &run->start);
         else if (!strcmp(argv[k], "--set"))
             run->nset = parse_vars(argv[k + 1], 1, &run->set);
@@ -384,12 +603,12 @@ int main(int argc, char **argv)
     }
     rows = calloc((size_t)(run.steps + 1) * (size_t)(run.nout ? run.nout : 1), sizeof *rows);
     again = calloc((size_t)(run.steps + 1) * (size_t)(run.nout ? run.nout : 1), sizeof *again);
-    status = runs(&run, rows, again);
+    status = run.hostile ? hostile(&run, rows) : runs(&run, rows, again);
     if (dlclose(lib)) {
         fprintf(stderr, "fmi2_host: dlclose: %s\n", dlerror());
         status = status ? status : 1;
     }
-    if (!status)
+    if (!status && !run.hostile)
         print_csv(&run, rows);
     free(rows);
     free(again);
