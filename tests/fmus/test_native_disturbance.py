@@ -4,6 +4,7 @@ formula), the table read from its file with read_table's every message, where a 
 looked for, and the table read again when an FMU state is restored."""
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from pathlib import Path
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 from components.control.disturbance import Disturbance
-from components.errors import ParameterError
+from components.errors import NumericalError, ParameterError
 from components.interface import vec
 
 from support.native_oracle import fmu_error, native_fixtures
@@ -109,17 +110,42 @@ def test_tables_are_interpolated_as_numpy_does(native, tmp_path):
         assert got.tobytes() == want.tobytes(), case
 
 
-def test_extreme_tables_follow_numpy_to_inf_and_nan(native, tmp_path):
-    """Slopes of inf / inf (nan), overflowing ones (inf), and 0 * inf, where numpy retries from the
-    interval's other end (M1 and F3 at t = 9e307 are 1 and 0, not nan); the last row held up to the
-    largest times a step can end at."""
-    path = tmp_path / "extreme.csv"
-    path.write_text(HEADER + "-1e308,-1e308,1e308,0,1,1,1\n1e308,1e308,-1e308,0,1,-1e308,1.5\n"
-                    "1.0000000000000004e308,-1e308,0,5e-324,1,1e308,1e308\n")
-    steps = [(-5e307, 1e307), (0.0, 9e307), (1e308, 2e292), (1e308, 7.9e307)]
-    got, want = run_both(native, -1e308, steps, **{"profile": "table", "table.file": str(path)})
-    np.testing.assert_array_equal(got, want)
-    assert np.isnan(got[1]).any() and np.isinf(got[3]).any() and got[2][2:4].tolist() == [0.0, 1.0]
+def extreme_step(native, path: Path, t: float, h: float) -> str | None:
+    """One step of the table at `path` from a fresh FMU and block started at -1e308: the outputs
+    are the block's bits and finite, or both refuse the step alike; the refusal, or None."""
+    params = {"profile": "table", "table.file": str(path)}
+    inst, b = native(-1e308, **params), block(**params)
+    inst.fmu.exitInitializationMode()
+    b.initialize(-1e308)
+    try:
+        b.step(t, h)
+    except NumericalError as e:
+        said = fmu_error(inst, lambda: inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h))
+        assert said == f"{NAME}.do_step(t={t!r}, h={h!r}) failed: NumericalError: {e}"
+        return said
+    inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+    assert inst.reals(OUT) == [b.get(k) for k in OUT] and all(map(math.isfinite, inst.reals(OUT)))
+    return None
+
+
+def test_extreme_tables_follow_numpy_and_refuse_what_is_not_finite(native, tmp_path):
+    """Slopes of inf / inf (nan) and overflowing ones (inf) make outputs that are not finite: the step
+    fails, with the block's NumericalError naming the first; 0 * inf, where numpy retries from the
+    interval's other end (M1 and F3 at t = 9e307 are 1 and 0, not nan), and the last row held up to
+    the largest times a step can end at, are the block's bits."""
+    extreme = tmp_path / "extreme.csv"
+    extreme.write_text(HEADER + "-1e308,-1e308,1e308,0,1,1,1\n1e308,1e308,-1e308,0,1,-1e308,1.5\n"
+                       "1.0000000000000004e308,-1e308,0,5e-324,1,1e308,1e308\n")
+    held = tmp_path / "held.csv"
+    held.write_text(HEADER + "-1e308,0,0,0,1,0,0\n1e308,0,0,0,1,0,0\n")
+    assert extreme_step(native, extreme, -5e307, 1e307) == (
+        "Disturbance.do_step(t=-5e+307, h=1e+307) failed: NumericalError: Disturbance: output dist.F[1] is not "
+        "finite at t = -4e+307")
+    assert extreme_step(native, extreme, 1e308, 2e292) == (
+        "Disturbance.do_step(t=1e+308, h=2e+292) failed: NumericalError: Disturbance: output dist.F[1] is not "
+        "finite at t = 1.0000000000000002e+308")
+    assert extreme_step(native, extreme, 1e308, 7.9e307) is None
+    assert extreme_step(native, held, 0.0, 9e307) is None
 
 
 def test_outputs_in_initialization_mode_are_those_at_the_start_time(native):
