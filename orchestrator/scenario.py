@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +24,8 @@ EXTRAPOLATIONS = ("hold", "linear")
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
 FILE_VARIABLE = re.compile(r"(\A|[._])file\Z")  # its string value is a path (see _file_value)
+MAX_FILE_BYTES = 16 * 2**20  # a scenario or sweep file; the shipped ones are a few kB
+MAX_NESTING = 32  # arrays and tables within each other; a scenario needs 5, a sweep a few more
 
 TOP = {
     "description": "free text", "start_time": "seconds (default 0)", "stop_time": "seconds",
@@ -197,9 +201,14 @@ def parse_assignment(text: str) -> tuple[str, object]:
     if not sep or not key:
         raise ScenarioError("--set", text, "expected KEY=VALUE, e.g. stop_time=2 or plant.cable.k=1e5")
     try:
-        return key, tomllib.loads(f"v = {raw}")["v"]
+        value = tomllib.loads(f"v = {raw}")["v"]
     except ValueError:  # TOMLDecodeError, or an integer of more than 4300 digits
         return key, raw.strip()
+    except RecursionError:
+        raise ScenarioError("--set", text, _TOO_DEEP) from None
+    if _too_deep(value) is not None:
+        raise ScenarioError("--set", text, _TOO_DEEP)
+    return key, value
 
 
 def _apply_cli(data: dict, assignments, instance_settings: dict, keys: set, groups: dict) -> None:
@@ -371,16 +380,75 @@ def _gcd(values) -> int:
     return math.gcd(*values)
 
 
-def read_toml(path: Path, what: str) -> dict:
-    """A TOML file's table; ScenarioError naming the file when it is missing, unreadable or not TOML."""
+_TOO_DEEP = f"nested more than {MAX_NESTING} levels deep (arrays and tables within each other)"
+
+
+def _too_deep(data) -> str | None:
+    """Where the first value nested more than MAX_NESTING levels deep begins (its key to a few levels,
+    then '...'), else None. Checked without recursion: the readers of a scenario recurse into its values."""
+    todo = [(data, 0, "")]
+    while todo:
+        value, depth, key = todo.pop()
+        if depth > MAX_NESTING:
+            return key
+        items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+        todo += [(v, depth + 1, _inner_key(key, k, isinstance(value, list), depth)) for k, v in items]
+    return None
+
+
+def _inner_key(key: str, part, index: bool, depth: int) -> str:
+    if depth >= 4:
+        return key if key.endswith("...") else key + "..."
+    return f"{key}[{part}]" if index else f"{key}.{part}" if key else str(part)
+
+
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def read_text_file(path: Path, what: str, cap: int = MAX_FILE_BYTES) -> str:
+    """The text of a scenario or sweep file: a regular file of at most `cap` bytes in UTF-8;
+    ScenarioError naming the file otherwise. A FIFO, device or folder is refused before it is read
+    (a FIFO is opened without waiting for a writer)."""
+    file = str(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
-        raise ScenarioError(str(path), "", f"no such {what} file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(str(path), "", f"cannot read: {e}") from None
+        raise ScenarioError(file, "", f"no such {what} file") from None
+    except OSError as e:
+        raise ScenarioError(file, "", f"cannot read: {e.strerror}") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        kind = next((k for test, k in _KINDS if test(mode)), "not a regular file")
+        raise ScenarioError(file, "", f"is {kind}, not a {what} file (a regular TOML file)")
+    with open(fd, "rb") as f:
+        try:
+            data = f.read(cap + 1)
+        except OSError as e:
+            raise ScenarioError(file, "", f"cannot read: {e.strerror}") from None
+    if len(data) > cap:
+        raise ScenarioError(file, "", f"larger than {cap} bytes: not a {what} file (they are a few kB)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(file, "", f"cannot read: not UTF-8 text ({e.reason} at byte {e.start})") from None
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """A TOML file's table; ScenarioError naming the file when it is missing, unreadable, not TOML or
+    nested too deeply (read_text_file says which files are read)."""
+    text = read_text_file(path, what)
+    try:
+        data = tomllib.loads(text)
     except ValueError as e:  # TOMLDecodeError, or an integer of more than 4300 digits
         raise ScenarioError(str(path), "", f"not valid TOML: {e}") from None
+    except RecursionError:
+        raise ScenarioError(str(path), "", f"not read: {_TOO_DEEP}") from None
+    deep = _too_deep(data)
+    if deep is not None:
+        raise ScenarioError(str(path), deep, _TOO_DEEP)
+    return data
 
 
 def load_scenario(path: Path | str, assignments=(), fmu_dir: Path | None = None) -> Scenario:

@@ -20,6 +20,7 @@ so a re-run reuses exactly the finished cases and nothing else. See docs/study.m
 """
 from __future__ import annotations
 
+import collections
 import hashlib
 import itertools
 import json
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ScenarioError
-from ..scenario import read_toml
+from ..scenario import read_text_file, read_toml
 
 BACKENDS = ("fmu", "direct")
 TOP = {"description": "free text", "title": "the study report's title (default: 'Timescale-separation study')",
@@ -137,9 +138,8 @@ def _table(file: str, data: dict, key: str, allowed: dict | None = None, within:
     return value
 
 
-def _case_key(base_text: str, backend: str, assignments: list[str]) -> str:
-    blob = json.dumps({"base": hashlib.sha256(base_text.encode()).hexdigest(), "backend": backend,
-                       "set": assignments}, sort_keys=True)
+def _case_key(base_hash: str, backend: str, assignments: list[str]) -> str:
+    blob = json.dumps({"base": base_hash, "backend": backend, "set": assignments}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -155,9 +155,9 @@ def load_sweep(path: Path | str, quick: bool = False, backend: str | None = None
         raise ScenarioError(file, "base", "is required: the base scenario file, relative to the sweep file")
     base = (path.parent / data["base"]).resolve()
     try:
-        base_text = base.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(file, "base", f"cannot read the base scenario {base}: {e}") from None
+        base_hash = hashlib.sha256(read_text_file(base, "scenario").encode()).hexdigest()
+    except ScenarioError as e:
+        raise ScenarioError(file, "base", f"cannot read the base scenario: {e}") from None
     backend = backend or data.get("backend", "fmu")
     if backend not in BACKENDS:
         raise ScenarioError(file, "backend", f"must be one of {BACKENDS}, got {backend!r}")
@@ -180,18 +180,18 @@ def load_sweep(path: Path | str, quick: bool = False, backend: str | None = None
         if bad or not isinstance(c.get("name"), str) or not c["name"]:
             raise ScenarioError(file, f"cases[{k}]", f"needs a name and a set table; allowed keys: {', '.join(CASE)}")
         a = common + _assignments(file, f"cases[{k}].set", c.get("set", {}))
-        out.append(Case(c["name"], (), tuple(a), _case_key(base_text, backend, a)))
+        out.append(Case(c["name"], (), tuple(a), _case_key(base_hash, backend, a)))
     axes = [(name, _axis(file, name, values)) for name, values in grid.items()]
     if axes:
         for combo in itertools.product(*(values for _, values in axes)):
             labels = tuple((name, label) for (name, _), (label, _) in zip(axes, combo))
             a = common + [s for _, sets in combo for s in sets]
             name = ", ".join(f"{n}={toml_value(v)}" for n, v in labels)
-            out.append(Case(name, labels, tuple(a), _case_key(base_text, backend, a)))
+            out.append(Case(name, labels, tuple(a), _case_key(base_hash, backend, a)))
     if not out:
         raise ScenarioError(file, "grid", "the sweep has no cases: give a [grid] or [[cases]]")
-    names = [c.name for c in out]
-    dup = next((n for n in names if names.count(n) > 1), None)
+    counts = collections.Counter(c.name for c in out)
+    dup = next((n for n, k in counts.items() if k > 1), None)
     if dup is not None:
         raise ScenarioError(file, "cases", f"two cases are named '{dup}'")
     title = data.get("title", "")

@@ -6,12 +6,16 @@ interpreter state is inherited), or a Dask distributed cluster given its schedul
 runs in a temporary folder on the worker and its files come back as bytes, which this process
 writes into cases/<key>/ through a rename: a case folder exists only once complete, so a sweep
 interrupted at any point (a worker killed included) resumes by re-running exactly the cases without
-a folder. The sweep holds its folder's lock (orchestrator/lock.py) while it runs.
+a folder. The case's record (case.json) holds the size and SHA-256 of each file its run recorded
+(summary.json aside: it is checked by its status), and a case counts as finished only while its files
+still have them: one cut, changed or lost since runs again, with a notice. The sweep holds its
+folder's lock (orchestrator/lock.py) while it runs.
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import hashlib
 import json
 import multiprocessing
 import os
@@ -27,7 +31,7 @@ from components.errors import QuadloadError
 
 from ..errors import ScenarioError
 from ..lock import folder_lock
-from ..results import load_summary
+from ..results import SUMMARY_NAME, load_summary
 from .sweep import Case, Sweep
 
 CASE_FILE = "case.json"
@@ -63,11 +67,43 @@ def _store(folder: Path, case: Case, outcome: dict) -> CaseResult:
     for name, data in outcome["files"].items():
         (tmp / name).write_bytes(data)
     record = {"name": case.name, "labels": [[a, v] for a, v in case.labels], "set": list(case.assignments),
-              "status": outcome["status"], "error": outcome["error"]}
+              "status": outcome["status"], "error": outcome["error"], "outputs": _outputs(outcome["files"])}
     (tmp / CASE_FILE).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     shutil.rmtree(folder, ignore_errors=True)
     os.replace(tmp, folder)
     return CaseResult(case, folder, outcome["status"], outcome["error"], False)
+
+
+def _outputs(files: dict[str, bytes]) -> dict:
+    """name -> {bytes, sha256} of the files a case's run recorded, summary.json aside."""
+    return {name: {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+            for name, data in sorted(files.items()) if name != SUMMARY_NAME}
+
+
+def _file_digest(path: Path) -> dict | None:
+    try:
+        with open(path, "rb") as f:
+            digest = hashlib.file_digest(f, "sha256")
+            return {"bytes": f.tell(), "sha256": digest.hexdigest()}
+    except OSError:
+        return None
+
+
+def _not_whole(folder: Path, outputs) -> str | None:
+    """What is wrong with the recorded outputs of a case folder, or None if each file is as its run wrote it."""
+    if not isinstance(outputs, dict) or not outputs:
+        return f"{folder / CASE_FILE} records no sizes and hashes of its files"
+    for name, want in sorted(outputs.items()):
+        if not isinstance(want, dict) or Path(name).name != name:
+            return f"{folder / CASE_FILE} records '{name}' in no known form"
+        found = _file_digest(folder / name)
+        if found is None:
+            return f"{folder / name} cannot be read"
+        if found["bytes"] != want.get("bytes"):
+            return f"{folder / name} has {found['bytes']} bytes, its run wrote {want.get('bytes')}"
+        if found["sha256"] != want.get("sha256"):
+            return f"{folder / name} is not the file its run wrote (its SHA-256 differs)"
+    return None
 
 
 def _finished(folder: Path, case: Case, on_notice=None) -> CaseResult | None:
@@ -75,15 +111,24 @@ def _finished(folder: Path, case: Case, on_notice=None) -> CaseResult | None:
         record = json.loads((folder / CASE_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if record.get("set") != list(case.assignments) or record.get("status") not in ("ok", "failed"):
+    if not isinstance(record, dict) or record.get("set") != list(case.assignments) \
+            or record.get("status") not in ("ok", "failed"):
         return None
     summary = load_summary(folder)
     if summary is None or summary.get("status") != record["status"]:
-        if on_notice is not None:
-            said = "has no readable summary.json" if summary is None else f"says '{summary.get('status')}'"
-            on_notice(f"case '{case.name}': {folder / 'summary.json'} {said}, not the finished run: it runs again")
+        said = "has no readable summary.json" if summary is None else f"says '{summary.get('status')}'"
+        _say(on_notice, f"case '{case.name}': {folder / SUMMARY_NAME} {said}, not the finished run: it runs again")
+        return None
+    wrong = _not_whole(folder, record.get("outputs"))
+    if wrong is not None:
+        _say(on_notice, f"case '{case.name}': {wrong}: it runs again")
         return None
     return CaseResult(case, folder, record["status"], record.get("error"), True)
+
+
+def _say(on_notice, text: str) -> None:
+    if on_notice is not None:
+        on_notice(text)
 
 
 @contextlib.contextmanager

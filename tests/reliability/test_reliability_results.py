@@ -524,3 +524,34 @@ def test_a_sweep_runs_again_a_case_whose_summary_says_it_did_not_finish(tmp_path
     assert json.loads(stuck.read_text())["status"] == "ok"
     assert [r.folder.joinpath("results.csv").read_bytes() for r in again] == \
         [r.folder.joinpath("results.csv").read_bytes() for r in first]
+
+
+def test_a_study_resumed_after_its_case_files_were_cut_or_changed_runs_those_cases_to_the_same_report(tmp_path):
+    """A case is finished only while its files have the size and SHA-256 its record holds: one cut mid-row
+    (the analysis would read a shorter run), one changed in place (same size), one whose record holds no
+    hashes run again, each with a notice, and the study ends in the bytes of the undisturbed one."""
+    from orchestrator.study.report import study
+    from orchestrator.study.sweep import load_sweep
+
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(STUDY_SWEEP.replace("stop_time = 100.0", "stop_time = 2.0"))
+    out = tmp_path / "study"
+    study([sweep], out, workers=1)
+    undisturbed = _study_bytes(out)
+    folders = [out / "sw" / "cases" / c.key for c in load_sweep(sweep).cases]
+    cut, changed = folders[1] / "results.csv", folders[2] / "results.csv"
+    data = cut.read_bytes()
+    kept = data.index(b"\n", len(data) // 3) + 6
+    cut.write_bytes(data[:kept])  # mid-row, before `after`: its bound is lost
+    changed.write_bytes(changed.read_bytes().replace(b"2.0", b"2.5", 1))
+    record = json.loads((folders[3] / "case.json").read_text())
+    del record["outputs"]  # a case recorded without hashes
+    (folders[3] / "case.json").write_text(json.dumps(record))
+    said = []
+    study([sweep], out, workers=1, on_notice=said.append)
+    assert said == [f"case 'gain.k=1.5': {cut} has {kept} bytes, its run wrote "
+                    f"{len(data)}: it runs again",
+                    f"case 'gain.k=2.0': {changed} is not the file its run wrote (its SHA-256 differs): it runs again",
+                    f"case 'gain.k=2.5': {folders[3] / 'case.json'} records no sizes and hashes of its files: it runs "
+                    "again"]
+    assert _study_bytes(out) == undisturbed
