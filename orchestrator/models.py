@@ -8,6 +8,10 @@ import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from components.errors import QuadloadError
+
+from .archive import check_archive
+
 TYPES = ("Real", "Integer", "Boolean", "String")
 # How a value of each type reaches Python through FMI (fmpy reads a Boolean as a C int: bool() it)
 CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -94,6 +98,20 @@ def _parse_start(type_: str, text: str | None):
     if type_ == "Boolean":
         return text in ("true", "1")
     return text
+
+
+class FmuFileError(QuadloadError, ValueError):
+    """An FMU file that cannot be used (not a zip, an unsafe archive, a bad modelDescription.xml): names the file."""
+
+
+def read_fmu(path: Path):
+    """(ModelInfo, fmpy ModelDescription) of an untrusted FMU file: its archive checked before anything is
+    read from it (orchestrator/archive.py), then its modelDescription.xml; FmuFileError for whatever is wrong."""
+    try:
+        check_archive(path)
+        return from_model_description(path)
+    except Exception as e:  # noqa: BLE001 - zipfile, lxml and fmpy each raise their own
+        raise FmuFileError(f"{path} is not a usable FMU: {e}") from None
 
 
 def from_model_description(path: Path):

@@ -136,9 +136,31 @@ def environment() -> dict:
             **{p: package_version(p) for p in ("numpy", "fmpy", "pythonfmu")}, "git": _git(root)}
 
 
+def _summary_text(summary: dict) -> str:
+    return json.dumps(summary, indent=2, allow_nan=True) + "\n"
+
+
 def write_summary(folder: Path, summary: dict) -> Path:
     """Replace summary.json in one step, so a reader never sees half a file."""
-    return atomic.write_text(Path(folder) / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=True) + "\n")
+    return atomic.write_text(Path(folder) / SUMMARY_NAME, _summary_text(summary))
+
+
+IN_BRIEF = ("scenario", "status", "error", "error_headline", "files", "metrics")  # what a summary keeps at least
+
+
+def overwrite_summary(folder: Path, summary: dict) -> None:
+    """Write summary.json over the one there, within the space it takes: the last resort when it cannot
+    be replaced (a full disk has no room for the second copy a replacement needs). Not atomic, so only
+    then; if the whole summary does not fit, the IN_BRIEF part of it. OSError if even that fails."""
+    with open(Path(folder) / SUMMARY_NAME, "r+b") as f:
+        room = os.fstat(f.fileno()).st_size
+        data = _summary_text(summary).encode("utf-8")
+        if len(data) > room:
+            data = _summary_text({k: summary[k] for k in IN_BRIEF if k in summary}).encode("utf-8")
+        f.write(data)
+        f.truncate()
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def load_summary(folder: Path, on_warning=None) -> dict | None:

@@ -7,7 +7,8 @@ into summary.json, a model's episodes (a cable in compression) summarised (warni
 failure's first line for people is summary.json's error_headline (failure.py).
 
 The run holds its folder's lock (lock.py) from before it touches a file to after its last one: it
-first removes the files of the run before (run_folder.py), then writes its own. Given a StopRequest
+first removes the files of the run before (run_folder.py), then writes its own; files there that
+quadload did not write it refuses to overwrite (NotOurs), unless given force. Given a StopRequest
 (signals.py), it stops at the first base step boundary after the request, with status interrupted.
 """
 from __future__ import annotations
@@ -27,8 +28,9 @@ from .fmu_supply import supply
 from .lock import folder_lock
 from .manipulators import Overrides
 from .observers import FiniteGuard
-from .results import CSV_NAME, SUMMARY_NAME, CsvRecorder, RecordingError, environment, write_summary
-from .run_folder import remove_previous
+from .results import (CSV_NAME, SUMMARY_NAME, CsvRecorder, RecordingError, environment, overwrite_summary,
+                      write_summary)
+from .run_folder import out_folder, refuse_foreign, remove_previous, run_files
 from .scoring import ErrorScores, declared_metrics
 from .signals import Interrupted, StopRequest, name
 from .scenario import load_scenario
@@ -99,20 +101,23 @@ def check_scenario(path, assignments=(), backend: str = "fmu", fmu_dir: Path | N
 
 def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "fmu",
                  fmu_dir: Path | None = None, observers=(), on_warning=None, on_notice=None, stop=None,
-                 then=None, build: bool = True, verbose: bool = False) -> RunResult:
+                 then=None, build: bool = True, verbose: bool = False, force: bool = False) -> RunResult:
     """Run a scenario file; ScenarioError before anything runs, FolderLocked if another process
-    writes the folder, else a RunResult. on_notice(text) hears of a stale lock taken over and of the
-    files of the run before replaced; stop (signals.StopRequest), set while the master steps, ends the
-    run at a step boundary; then(folder, claim) runs after a completed run, still holding the folder,
-    claim(name) listing a file it writes."""
+    writes the folder, OutFolderError if it cannot be written, NotOurs if it holds a results.csv or
+    summary.json quadload did not write (unless `force`), else a RunResult. on_notice(text) hears of a
+    stale lock taken over and of the files of the run before replaced; stop (signals.StopRequest), set
+    while the master steps, ends the run at a step boundary; then(folder, claim) runs after a completed
+    run, still holding the folder, claim(name) listing a file it writes (NotOurs for a file there that
+    quadload did not write, unless `force`)."""
     began, stop = clock.monotonic(), stop if stop is not None else StopRequest()
     log = WarningLog(on_warning, verbose)
     with opened(path, assignments, backend, fmu_dir, build, on_notice) as (structure, host):
         sc = structure.scenario
         if backend == "libcosim":
             libcosim_execution.check(structure)
-        folder = Path(out) if out is not None else Path("results") / sc.path.stem
+        folder = out_folder(Path(out) if out is not None else Path("results") / sc.path.stem)
         with folder_lock(folder, "run", on_notice):
+            refuse_foreign(folder, [SUMMARY_NAME, CSV_NAME], run_files(folder), force, on_notice)
             replaced = remove_previous(folder, on_notice)
             if replaced and on_notice is not None:
                 on_notice(f"{folder}: replaced the files of the run before: {', '.join(replaced)}")
@@ -127,7 +132,10 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
                        "start_values": {i.name: dict(i.values) for i in structure.instances},
                        "units": {f"{i}.{v}": structure.instance(i).model[v].unit for i, v in structure.record},
                        "files": [SUMMARY_NAME, CSV_NAME]}
-            write_summary(folder, summary)
+            try:
+                write_summary(folder, summary)
+            except OSError as e:
+                raise RecordingError(f"cannot write {folder / SUMMARY_NAME}: {e.strerror}; nothing was run") from None
             for w in structure.warnings:
                 log.take(w)
             metrics = sc.metrics or declared_metrics(structure)
@@ -136,12 +144,13 @@ def run_scenario(path, out: Path | None = None, assignments=(), backend: str = "
             result = execute(structure, host, folder, summary, [CsvRecorder(folder / CSV_NAME), FiniteGuard(),
                              *scores, *observers], began, log, stop)
             if then is not None and result.status == "ok":
-                then(folder, lambda name: _claim(folder, summary, name))
+                then(folder, lambda name: _claim(folder, summary, name, force, on_notice))
             return result
 
 
-def _claim(folder: Path, summary: dict, name: str) -> None:
+def _claim(folder: Path, summary: dict, name: str, force: bool, on_notice) -> None:
     if name not in summary["files"]:
+        refuse_foreign(folder, [name], summary["files"], force, on_notice)
         summary["files"].append(name)
         write_summary(folder, summary)
 
@@ -205,8 +214,13 @@ def _close(folder: Path, summary: dict, observers: list, host, status: str, erro
     try:
         write_summary(folder, summary)
     except OSError as e:
-        lost = f"{folder / SUMMARY_NAME} could not be written: {e}"
+        lost = f"{folder / SUMMARY_NAME} could not be replaced: {e.strerror}"
         status, error = "failed", f"{error}; and {lost}" if error else lost
+        summary.update(status=status, error=error)
+        try:  # so that it does not go on saying 'running'
+            overwrite_summary(folder, summary)
+        except OSError as e:
+            error += f"; nor written over: {e.strerror} (it still says 'running')"
     return status, error
 
 

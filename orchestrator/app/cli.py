@@ -32,7 +32,8 @@ def _run(args) -> int:
         # with --report the report draws the figures (once), beside its animation
         result = run_scenario(args.scenario, args.out, args.set, args.backend, args.fmus,
                               observers=[ProgressBar()] if show else [], on_warning=warn, on_notice=_note,
-                              stop=stop, then=None if args.report else _figures, verbose=args.verbose)
+                              stop=stop, then=None if args.report else _figures, verbose=args.verbose,
+                              force=args.force)
     if result.status == "interrupted":
         print(f"{PROG}: {result.error} (what was recorded is in {result.folder})", file=sys.stderr)
         return exit_status(result.signal)
@@ -79,7 +80,8 @@ def _study(args) -> int:
     command = "quadload study " + " ".join(shlex.quote(str(f)) for f in args.sweeps) + f" --out {shlex.quote(str(args.out))}" \
         + (" --quick" if args.quick else "")
     report = study(args.sweeps, args.out, args.quick, args.workers, args.scheduler, args.fmus, args.backend,
-                   CaseBar() if not args.quiet and sys.stderr.isatty() else None, command, on_notice=_note)
+                   CaseBar() if not args.quiet and sys.stderr.isatty() else None, command, on_notice=_note,
+                   force=args.force)
     print(report)
     return 0
 
@@ -140,7 +142,7 @@ def _plot(args) -> int:
 
 def _export(args) -> int:
     from ..export import export_scenario
-    result = export_scenario(args.scenario, args.out, args.set, args.fmus, on_notice=_note)
+    result = export_scenario(args.scenario, args.out, args.set, args.fmus, on_notice=_note, force=args.force)
     for w in result.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
     for path in sorted({*result.fmus.values(), result.osp, result.ssp}):
@@ -172,6 +174,11 @@ def _info(args) -> int:
         raise FileNotFoundError(f"no such FMU file: {args.fmu}")
     print(describe(Path(args.fmu), args.causality or ("parameter", "input", "output"), args.name or ()))
     return 0
+
+
+def _force_arg(p: argparse.ArgumentParser, files: str) -> None:
+    p.add_argument("--force", action="store_true", help=f"overwrite {files} in the --out folder even if quadload "
+                   "did not write them (by default they are left alone and nothing runs)")
 
 
 def _scenario_args(p: argparse.ArgumentParser, backend: bool = True, runner: bool = False) -> None:
@@ -222,6 +229,7 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--verbose", "-v", action="store_true", help="every warning as it comes; by default a "
                      "model's recurring episodes (a cable in compression) are summarised, one line each")
     run.add_argument("--report", action="store_true", help="then write RESULTS/report.html (as quadload report does)")
+    _force_arg(run, "results.csv, summary.json and the figures")
     run.set_defaults(func=_run)
 
     check = sub.add_parser("check", help="check a scenario without running it", description="Load a scenario "
@@ -245,6 +253,7 @@ def parser() -> argparse.ArgumentParser:
                             "<name>.ssp (SSP 1.0) into one folder; see docs/export.md.")
     _scenario_args(export, backend=False)
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder to write into")
+    _force_arg(export, "the FMU copies, OspSystemStructure.xml and the .ssp")
     export.set_defaults(func=_export)
 
     st = sub.add_parser("study", help="run sweeps and write the timescale-separation report",
@@ -259,6 +268,7 @@ def parser() -> argparse.ArgumentParser:
     st.add_argument("--backend", choices=BACKENDS, help="replaces each sweep file's backend")
     st.add_argument("--fmus", type=Path, metavar="DIR", help="folder of <model>.fmu files (replaces fmu_dir)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    _force_arg(st, "report.md and each sweep's PNG and CSV")
     st.set_defaults(func=_study)
 
     an = sub.add_parser("animate", help="animate a results folder in 3-D (GIF, or MP4 with ffmpeg)",

@@ -4,13 +4,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import patterns
-from ..models import from_model_description
+from ..models import read_fmu
 
 
 def describe(path: Path, causalities=("parameter", "input", "output"), names=()) -> str:
     """The FMU's model and its variables of `causalities`; with `names` (patterns, '*' for any text) only the
     variables matching one of them (ValueError if none does)."""
-    info, md = from_model_description(path)
+    info, md = read_fmu(path)
     chosen = [v for v in info.variables if v.causality in causalities
               and (not names or any(patterns.match(p, v.name) is not None for p in names))]
     if names and not chosen:

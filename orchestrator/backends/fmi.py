@@ -16,9 +16,9 @@ import ctypes
 from ctypes import byref
 from pathlib import Path
 
-from ..archive import ArchiveError, check_archive, safe_extract
+from ..archive import ArchiveError, safe_extract
 from ..errors import ScenarioError, SimulationError
-from ..models import CAST, ModelInfo, from_model_description
+from ..models import CAST, FmuFileError, ModelInfo, read_fmu
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 WARNING, ERROR = 1, 3
@@ -49,10 +49,9 @@ class FmuBackend:
         if name not in self._models:
             path = self._file(name, key)
             try:
-                check_archive(path)
-                info, md = from_model_description(path)
-            except Exception as e:
-                raise ScenarioError(self.scenario.where(), key, f"{path} is not a usable FMU: {e}") from None
+                info, md = read_fmu(path)
+            except FmuFileError as e:
+                raise ScenarioError(self.scenario.where(), key, str(e)) from None
             if info.name != name:
                 raise ScenarioError(self.scenario.where(), key, f"{path} holds model '{info.name}', not '{name}'")
             self._models[name] = (info, md, path)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..lock import folder_lock
 from ..run import opened
+from ..run_folder import claim_files, out_folder
 from .fmu_copy import plan, write_copy
 from .jacobi_trial import jacobi_trial
 from .osp import osp_structure
@@ -42,22 +43,27 @@ def _warnings(structure) -> list[str]:
     return out
 
 
-def export_scenario(path, out: Path, assignments=(), fmu_dir: Path | None = None, on_notice=None) -> Export:
+def export_scenario(path, out: Path, assignments=(), fmu_dir: Path | None = None, on_notice=None,
+                    force: bool = False) -> Export:
     """Write the export of a scenario file into `out`, holding its lock (orchestrator/lock.py);
-    ScenarioError if the scenario cannot run, FolderLocked if another process writes the folder."""
-    with opened(path, assignments, "fmu", fmu_dir) as (structure, host), folder_lock(out, "export", on_notice):
-        return write_export(structure, host, Path(out))
+    ScenarioError if the scenario cannot run, FolderLocked if another process writes the folder,
+    OutFolderError if it cannot be written, NotOurs if it holds files of the export's names that
+    quadload did not write (unless `force`)."""
+    with opened(path, assignments, "fmu", fmu_dir) as (structure, host), \
+            folder_lock(out_folder(out), "export", on_notice):
+        return write_export(structure, host, Path(out), force, on_notice)
 
 
-def write_export(structure, host, out: Path) -> Export:
+def write_export(structure, host, out: Path, force: bool = False, on_notice=None) -> Export:
     """The export of a checked structure whose FMU files `host` (an fmu backend) has loaded."""
     out.mkdir(parents=True, exist_ok=True)
     copies = plan(structure)
+    name = structure.scenario.path.stem
+    claim_files(out, sorted({c.file for c in copies.values()} | {OSP_NAME, f"{name}.ssp"}), force, on_notice)
     written = {}
     for copy in {c.file: c for c in copies.values()}.values():
         model = structure.instance(copy.instances[0]).model
         written[copy.file] = write_copy(host.path(copy.model), out / copy.file, copy, model)
-    name = structure.scenario.path.stem
     osp = out / OSP_NAME
     osp.write_bytes(xml_bytes(osp_structure(structure, copies)))
     ssp = write_ssp(out / f"{name}.ssp", xml_bytes(ssd_structure(structure, copies, name)), list(written.values()))

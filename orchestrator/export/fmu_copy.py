@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import json
 import uuid
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
-from fmus.archive import read_zip, write_zip
+from fmus.archive import write_zip
 from fmus.description import COPY_GUID, START_VALUES, xml_value
 
 from ..timebase import to_seconds
@@ -73,14 +74,15 @@ def _description(text: bytes, values: dict, types: dict, experiment: tuple) -> b
 
 
 def write_copy(source: Path, dest: Path, copy: Copy, model) -> Path:
-    """Write `copy` of the FMU file `source` (ModelInfo `model`) to `dest`, reproducibly."""
+    """Write `copy` of the FMU file `source` (ModelInfo `model`) to `dest`, reproducibly; the entries it
+    does not change are streamed across (bounded memory whatever their size)."""
     types = {v.name: v.type for v in model.variables}
-    entries = read_zip(source)
-    entries["modelDescription.xml"] = _description(entries["modelDescription.xml"], copy.values, types,
-                                                   copy.experiment)
+    with zipfile.ZipFile(source) as z:
+        description = z.read("modelDescription.xml")
+    entries = {"modelDescription.xml": _description(description, copy.values, types, copy.experiment)}
     if copy.values:
         entries[f"resources/{START_VALUES}"] = (json.dumps(copy.values, indent=1, sort_keys=True) + "\n").encode()
     # a native binary accepts the GUID of its own build or the one its resources name
     guid = ElementTree.fromstring(entries["modelDescription.xml"]).get("guid")
     entries[f"resources/{COPY_GUID}"] = (guid + "\n").encode()
-    return write_zip(dest, entries)
+    return write_zip(dest, entries, source=source)

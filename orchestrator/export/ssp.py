@@ -12,10 +12,12 @@ Tags carry their prefixes literally (ssd:, ssc:, ...), as libcosim's parser matc
 """
 from __future__ import annotations
 
+import os
 import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
+from fmus.archive import entry_info, stream_entry
 from fmus.description import xml_value
 
 from .osp import seconds
@@ -83,12 +85,11 @@ def ssd_structure(structure, copies, name: str) -> Element:
 
 
 def write_ssp(path: Path, ssd: bytes, fmus: list[Path]) -> Path:
-    """The archive: SystemStructure.ssd at the root, each FMU as resources/<file name>; fixed
-    timestamps, so the same export gives the same bytes."""
-    entries = [(SSD_NAME, ssd)] + [(f"resources/{f.name}", f.read_bytes()) for f in sorted(fmus)]
+    """The archive: SystemStructure.ssd at the root, each FMU as resources/<file name> (streamed: bounded
+    memory whatever its size); fixed timestamps, so the same export gives the same bytes."""
     with zipfile.ZipFile(path, "w") as z:
-        for name, data in entries:
-            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            z.writestr(info, data)
+        z.writestr(entry_info(SSD_NAME), ssd)
+        for f in sorted(fmus):
+            with open(f, "rb") as data:
+                stream_entry(z, entry_info(f"resources/{f.name}"), data, os.fstat(data.fileno()).st_size)
     return path

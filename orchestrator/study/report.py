@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import atomic
 from ..lock import folder_lock
+from ..run_folder import claim_files, out_folder
 from .analysis import Section, analyse, check_study, fmt
 from .sweep import load_sweep
 from .sweep_run import check_cases, run_sweep, shared_executor
@@ -120,15 +121,19 @@ def _markdown(section: Section, png: str, table: str) -> str:
 
 def study(sweep_files, out: Path, quick: bool = False, workers: int | None = None, scheduler: str | None = None,
           fmu_dir: Path | None = None, backend: str | None = None, on_progress=None, command: str = "",
-          on_notice=None) -> Path:
+          on_notice=None, force: bool = False) -> Path:
     """Run every sweep (finished cases are reused), analyse each, write out/report.md; its path.
-    The study holds out/ (and each sweep its own folder) for its whole run (orchestrator/lock.py)."""
+    The study holds out/ (and each sweep its own folder) for its whole run (orchestrator/lock.py).
+    NotOurs, before anything runs, if out/ holds a report.md or a sweep's PNG or CSV that quadload
+    did not write (unless `force`)."""
     out = Path(out)
     sweeps = [load_sweep(f, quick, backend) for f in sweep_files]
     for sw in sweeps:  # every file checked before anything runs
         check_study(sw)
         check_cases(sw, fmu_dir)
-    with folder_lock(out, "study", on_notice):
+    with folder_lock(out_folder(out), "study", on_notice):
+        names = [REPORT, *(f"{sw.name}{ext}" for sw in sweeps for ext in (".png", ".csv"))]
+        claim_files(out, names, force, on_notice)
         return _write_study(sweeps, out, workers, scheduler, fmu_dir, on_progress, command, on_notice)
 
 

@@ -15,6 +15,7 @@ from fmus.description import START_VALUES, xml_value
 from fmus.registry import FMUS
 from orchestrator.export import export_scenario
 from orchestrator.export.osp import seconds
+from orchestrator.run_folder import LEDGER_NAME
 from orchestrator.scenario import load_scenario
 from orchestrator.timebase import to_seconds
 
@@ -49,7 +50,8 @@ def test_cli_writes_copies_osp_and_ssp(registered_fmus, quadload, tmp_path):
     assert rc == 0, err
     names = ["OspSystemStructure.xml", "ToyGain.fmu", "ToyIntegrator_fast.fmu", "ToyIntegrator_source.fmu",
              "toy_multirate.ssp"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == names
+    assert sorted(p.name for p in tmp_path.iterdir()) == [LEDGER_NAME, *names]
+    assert json.loads((tmp_path / LEDGER_NAME).read_text()) == {"files": names}  # the export's own files
     assert out.split() == [str(tmp_path / n) for n in names]
 
 
@@ -188,3 +190,71 @@ def test_export_says_what_libcosim_will_not_do_as_the_scenario_asks(registered_f
     assert any("couples gauss-seidel" in w for w in warnings)
     assert any('extrapolation = "linear" is not exported' in w for w in warnings)
     assert any("overrides are not exported" in w and "gain.u" in w for w in warnings)
+
+
+def _fmu_with_zeros(source, dest, size: int):
+    """`source` with one more entry, resources/zeros.bin: `size` zero bytes (written a MiB at a time)."""
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            zout.writestr(item, zin.read(item))
+        with zout.open("resources/zeros.bin", "w", force_zip64=size > 2**30) as f:
+            for _ in range(size // 2**20):
+                f.write(bytes(2**20))
+    return dest
+
+
+def _gain_scenario(tmp_path, fmu):
+    return write_scenario(tmp_path, f"""
+    stop_time = 0.1
+    step = 0.1
+    [fmus]
+    ToyGain = "{fmu}"
+    [instances.gain]
+    model = "ToyGain"
+    inputs = {{ u = 1.0, enabled = true }}
+    """, "gain")
+
+
+def test_export_streams_fmu_entries_in_bounded_memory(registered_fmus, tmp_path):
+    """An FMU entry of 32 MiB goes into the copy and the .ssp with less than 8 MiB allocated at any time
+    (copied whole in memory, it took twice its size); its bytes arrive whole."""
+    import tracemalloc
+
+    from orchestrator.export.export import write_export
+    from orchestrator.run import opened
+
+    size = 32 * 2**20
+    fmu = _fmu_with_zeros(registered_fmus / "ToyGain.fmu", tmp_path / "ToyGain.fmu", size)
+    with opened(_gain_scenario(tmp_path, fmu), (), "fmu") as (structure, host):
+        tracemalloc.start()
+        try:
+            export = write_export(structure, host, tmp_path / "out")
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    assert peak < 8 * 2**20, f"{peak} bytes allocated at the peak"
+    with zipfile.ZipFile(export.fmus["gain"]) as z:
+        assert z.getinfo("resources/zeros.bin").file_size == size
+        with z.open("resources/zeros.bin") as f:
+            assert all(chunk == bytes(len(chunk)) for chunk in iter(lambda: f.read(2**20), b""))
+    with zipfile.ZipFile(export.ssp) as z:
+        assert z.getinfo("resources/ToyGain.fmu").file_size == export.fmus["gain"].stat().st_size
+
+
+@pytest.mark.slow
+def test_exporting_an_fmu_with_a_1_5_gib_entry_stays_within_300_mb(registered_fmus, tmp_path):
+    """The whole command in a process of its own: its peak resident memory (the interpreter, numpy, FMPy
+    and the copy buffers) stays far below the entry's size."""
+    import subprocess
+    import sys
+
+    from support.build import ROOT
+
+    fmu = _fmu_with_zeros(registered_fmus / "ToyGain.fmu", tmp_path / "ToyGain.fmu", 1536 * 2**20)
+    argv = ["export", str(_gain_scenario(tmp_path, fmu)), "--out", str(tmp_path / "out")]
+    code = ("import resource, sys\nfrom orchestrator.app.cli import main\nrc = main(sys.argv[1:])\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\nsys.exit(rc)")
+    r = subprocess.run([sys.executable, "-c", code, *argv], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    peak_kib = int(r.stdout.split()[-1])
+    assert peak_kib < 300 * 1024, f"peak RSS {peak_kib} KiB"

@@ -4,6 +4,7 @@ that holds a symbolic link is refused, with a clear error, before anything is ex
 from __future__ import annotations
 
 import ast
+import os
 import re
 import stat
 import zipfile
@@ -16,6 +17,7 @@ from orchestrator.errors import ScenarioError
 from orchestrator.run import run_scenario
 
 from support.build import ROOT
+from support.scenarios import SCENARIOS
 
 SOURCES = ("orchestrator", "components", "fmus")
 CODE_FROM_DATA = {"eval", "exec", "compile", "__import__"}
@@ -140,3 +142,87 @@ def test_an_archive_too_large_or_not_a_zip_is_refused(tmp_path, monkeypatch, reg
     junk.write_bytes(b"not a zip")
     with pytest.raises(ArchiveError, match=r"not a readable zip archive"):
         check_archive(junk)
+
+
+# -- hostile scenario, sweep and FMU files: one line each, at once -------------------------------
+def _first_line_of(tmp_path, *argv) -> str:
+    """The first line `quadload ARGV` prints on stderr, from a child that must exit 1 within 30 s (a hang
+    watchdog: a FIFO read would block, /dev/zero fill the memory)."""
+    from support import cli_children
+    child = cli_children.quadload(*argv, logs=tmp_path / "logs" / str(len(list(tmp_path.glob("logs/*")))))
+    assert child.wait(30) == 1, child.err()
+    assert "Traceback" not in child.err()
+    return child.err().splitlines()[0]
+
+
+def test_a_scenario_nested_hundreds_of_levels_deep_is_one_line(tmp_path):
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 500 + "]" * 500 + "\n")  # deeper than tomllib can read
+    assert _first_line_of(tmp_path, "check", deep) == (f"quadload: error: {deep}: not read: nested more than 32 "
+                                                       "levels deep (arrays and tables within each other)")
+    deep.write_text("[instances.x]\nmodel = \"ToyGain\"\nparameters = { k = " + "[" * 100 + "]" * 100 + " }\n")
+    assert _first_line_of(tmp_path, "check", deep) == (f"quadload: error: {deep}: instances.x.parameters.k...: nested "
+                                                       "more than 32 levels deep (arrays and tables within each other)")
+    text = "x=" + "[" * 600 + "]" * 600
+    assert _first_line_of(tmp_path, "check", SCENARIOS / "toy_loop.toml", "--set", text) == \
+        f"quadload: error: --set: {text}: nested more than 32 levels deep (arrays and tables within each other)"
+
+
+def test_a_scenario_or_sweep_file_that_is_a_device_a_fifo_a_folder_or_huge_is_refused_unread(tmp_path):
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    huge = tmp_path / "huge.toml"
+    with open(huge, "wb") as f:  # sparse: no disk used
+        f.truncate(16 * 2**20 + 1)
+    link = tmp_path / "zero.toml"
+    link.symlink_to("/dev/zero")
+    for path, says in ((Path("/dev/zero"), "is a character device, not a scenario file (a regular TOML file)"),
+                       (link, "is a character device, not a scenario file (a regular TOML file)"),
+                       (fifo, "is a FIFO, not a scenario file (a regular TOML file)"),
+                       (tmp_path, "is a folder, not a scenario file (a regular TOML file)"),
+                       (huge, "larger than 16777216 bytes: not a scenario file (they are a few kB)")):
+        assert _first_line_of(tmp_path, "run", path, "--out", tmp_path / "out") == f"quadload: error: {path}: {says}"
+    assert _first_line_of(tmp_path, "study", fifo, "--out", tmp_path / "study") == \
+        f"quadload: error: {fifo}: is a FIFO, not a sweep file (a regular TOML file)"
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(f'base = "{Path("/dev/zero")}"\n[grid]\n"gain.k" = [1.0]\n')
+    assert _first_line_of(tmp_path, "study", sweep, "--out", tmp_path / "study") == (
+        f"quadload: error: {sweep}: base: cannot read the base scenario: /dev/zero: is a character device, not a "
+        "scenario file (a regular TOML file)")
+    assert not (tmp_path / "out").exists() and not (tmp_path / "study").exists()
+
+
+def _with_description(src: Path, dst: Path, description: bytes) -> Path:
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            zout.writestr(item, description if item.filename == "modelDescription.xml" else zin.read(item))
+    return dst
+
+
+_MODEL = (b'<fmiModelDescription fmiVersion="2.0" modelName="%s" guid="x"><CoSimulation modelIdentifier="ToyGain"/>'
+          b'<ModelVariables/><ModelStructure/></fmiModelDescription>')
+XXE = b'<?xml version="1.0"?>\n<!DOCTYPE m [<!ENTITY xxe SYSTEM "file:///etc/passwd">]>\n' + _MODEL % b"&xxe;"
+LAUGHS = (b'<?xml version="1.0"?>\n<!DOCTYPE m [<!ENTITY lol0 "lol">'
+          + b"".join(b'<!ENTITY lol%d "%s">' % (k, b"&lol%d;" % (k - 1) * 10) for k in range(1, 10))
+          + b"]>\n" + _MODEL % b"&lol9;")
+
+
+@pytest.mark.parametrize("kind", ["not a zip", "XXE", "billion laughs"])
+def test_info_on_a_bad_fmu_says_what_run_says_in_one_line(tmp_path, registered_fmus, quadload, scenario_file, kind):
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    fmu = fmus / "ToyGain.fmu"
+    if kind == "not a zip":
+        fmu.write_bytes(b"not a zip")
+    else:
+        _with_description(registered_fmus / "ToyGain.fmu", fmu, XXE if kind == "XXE" else LAUGHS)
+    said = {"not a zip": f"{fmu}: not a readable zip archive (File is not a zip file)",
+            "XXE": "Entity 'xxe' not defined, line 3, column 55 (modelDescription.xml, line 3)",
+            "billion laughs": "Maximum entity amplification factor exceeded, see xmlCtxtSetMaxAmplification., line 3, "
+                              "column 56 (modelDescription.xml, line 3)"}[kind]
+    rc, _, err = quadload("info", fmu)
+    assert rc == 1 and err.splitlines() == [f"quadload: error: {fmu} is not a usable FMU: {said}"]
+    path = scenario_file('stop_time = 0.1\nstep = 0.1\n[instances.gain]\nmodel = "ToyGain"\n')
+    rc, _, err = quadload("run", path, "--fmus", fmus, "--out", tmp_path / "out")
+    assert rc == 1 and err.splitlines() == [f"quadload: error: {path}: instances.gain.model: {fmu} is not a usable "
+                                            f"FMU: {said}"]

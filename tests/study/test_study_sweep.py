@@ -209,3 +209,15 @@ def test_the_case_progress_bar_counts_cases_failures_and_ends_its_line():
     assert "ETA 90.0 s" in out.getvalue() and not out.getvalue().endswith("\n")  # 30 s for a quarter
     bar("sweep_rates", 20, 20, 1, 120.0)
     assert out.getvalue().endswith("\n")
+
+
+def test_a_grid_of_100000_cases_loads_within_a_30_s_watchdog(tmp_path):
+    """Its checks (distinct names, the case keys) are linear in the number of cases."""
+    axes = {"gain.k": 100, "integrator.gain": 100, "integrator.x0": 10}
+    path = sweep_file(tmp_path, f'base = "{SCENARIOS / "toy_loop.toml"}"\n[grid]\n' + "".join(
+        f'"{axis}" = {[float(k) for k in range(n)]}\n' for axis, n in axes.items()))
+    code = "import sys\nfrom orchestrator.study.sweep import load_sweep\nsw = load_sweep(sys.argv[1])\n" \
+           "print(len(sw.cases), len({c.key for c in sw.cases}))"
+    r = subprocess.run([sys.executable, "-c", code, str(path)], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["100000", "100000"]
