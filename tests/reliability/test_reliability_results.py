@@ -7,12 +7,15 @@ backend, which does not matter here: plant_hover, whose plant steps at 1 ms and 
 10 ms (a row of 32 values)."""
 from __future__ import annotations
 
+import errno
 import json
 import os
 import random
 import signal
 import socket
 import threading
+import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -387,6 +390,65 @@ def test_a_full_disk_ends_the_run_with_one_line(tmp_path, quadload):  # noqa: F8
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
 
 
+class _FillingDisk:
+    """The os module for orchestrator.results on a disk that fills up: results.csv takes `room` bytes, then
+    every write to it fails with ENOSPC, and so does replacing a file (the new copy needs room); writing over
+    a file within the space it takes still works."""
+
+    def __init__(self, room: int):
+        self.room, self.csv = room, set()
+
+    def __getattr__(self, name):
+        return getattr(os, name)
+
+    def open(self, path, flags, mode=0o777):
+        fd = os.open(path, flags, mode)
+        if os.path.basename(path) == "results.csv":
+            self.csv.add(fd)
+        return fd
+
+    def write(self, fd, data):
+        if fd not in self.csv:
+            return os.write(fd, data)
+        if self.room <= 0:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        done = os.write(fd, data[:self.room])
+        self.room -= done
+        return done
+
+    def replacing(self, write):
+        def replace(*args):
+            if self.room <= 0:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            return write(*args)
+        return replace
+
+
+def test_a_disk_that_fills_during_the_run_leaves_a_summary_saying_failed_and_why(tmp_path, quadload, monkeypatch):
+    """The final summary.json cannot replace the 'running' one (no room for a second copy): it is written
+    over it, so plot reads a failed run, not a killed one."""
+    from orchestrator import atomic, results
+
+    out = tmp_path / "filling"
+    disk = _FillingDisk(room=1_000)
+    with monkeypatch.context() as m:
+        m.setattr(results, "os", disk)
+        m.setattr(results, "atomic", types.SimpleNamespace(write_text=disk.replacing(atomic.write_text)))
+        rc, _, err = quadload("run", SCENARIOS / "toy_loop.toml", "--backend", "direct", "--out", out)
+    csv = (out / "results.csv").read_bytes()
+    reason = (f"cannot write {out / 'results.csv'}: [Errno 28] No space left on device (kept {len(csv)} bytes: the "
+              f"header and {rows_to(csv)} whole rows); and {out / 'summary.json'} could not be replaced: No space "
+              "left on device")
+    said = [line for line in err.splitlines() if not line.startswith("quadload: warning: ")]  # toy_loop's units
+    assert rc == 1 and said[0] == f"quadload: run failed: {reason}"
+    assert 0 < len(csv) <= 1_000 and csv.endswith(b"\n")
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["error"] == reason
+    assert summary["metrics"]["samples"] == rows_to(csv)  # the whole final summary fitted over the first
+    rc, _, err = quadload("plot", out)
+    assert rc == 0 and "did not finish" not in err and "killed" not in err, err
+
+
 # -- reruns ------------------------------------------------------------------------------------
 def test_a_rerun_with_fewer_outputs_leaves_no_file_of_the_run_before(tmp_path, quadload):  # noqa: F811
     out = tmp_path / "again"
@@ -433,6 +495,75 @@ def test_a_running_summary_is_running_while_its_process_holds_the_folder(tmp_pat
         other.join(30)
     said = []
     assert load_summary(folder, said.append)["status"] == INCOMPLETE and "did not finish" in said[0]
+
+
+def test_run_export_and_study_leave_files_quadload_did_not_write_unless_forced(tmp_path, quadload, registered_fmus):
+    """Found in --out before anything is written, named, and left as they were; --force overwrites them,
+    saying so; files of quadload's own earlier run or export are replaced without a word."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "results.csv").write_text("my own table\n")
+    (out / "summary.json").write_text('{"mine": true}\n')
+    rc, _, err = quadload(*run_argv(out, 0.2))
+    assert rc == 1 and err.splitlines()[0] == (f"quadload: error: --out {out}: summary.json, results.csv were not "
+                                               "written by quadload: not overwriting them (--force replaces them)")
+    assert (out / "results.csv").read_text() == "my own table\n" and sorted(p.name for p in out.iterdir()) == \
+        ["results.csv", "summary.json"]
+    rc, _, err = quadload(*run_argv(out, 0.2, "--force"))
+    assert rc == 0 and err.splitlines()[0] == (f"quadload: note: {out}: overwriting summary.json, results.csv, which "
+                                               "quadload did not write (--force)")
+    assert "cables.png" in json.loads((out / "summary.json").read_text())["files"]
+    figures = tmp_path / "figures"
+    figures.mkdir()
+    (figures / "cables.png").write_text("my own figure")  # a figure the run writes after it completes
+    rc, _, err = quadload(*run_argv(figures, 0.2))
+    assert rc == 0 and (figures / "cables.png").read_text() == "my own figure"
+    assert (f"quadload: warning: figures not written: NotOurs: --out {figures}: cables.png was not written by "
+            "quadload: not overwriting it (--force replaces it)") in err.splitlines()
+
+    export = tmp_path / "export"
+    export.mkdir()
+    (export / "OspSystemStructure.xml").write_text("<mine/>")
+    (export / "ToyGain.fmu").write_text("my own FMU")
+    argv = ["export", SCENARIOS / "toy_multirate.toml", "--out", export, "--fmus", registered_fmus]
+    rc, _, err = quadload(*argv)
+    assert rc == 1 and err.splitlines()[0] == (f"quadload: error: --out {export}: OspSystemStructure.xml, ToyGain.fmu "
+                                               "were not written by quadload: not overwriting them (--force replaces "
+                                               "them)")
+    assert sorted(p.name for p in export.iterdir()) == ["OspSystemStructure.xml", "ToyGain.fmu"]
+    assert quadload(*argv, "--force")[0] == 0 and quadload(*argv)[0] == 0  # then they are its own
+
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "report.md").write_text("# my own report")
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(STUDY_SWEEP)
+    rc, _, err = quadload("study", sweep, "--out", study)
+    assert rc == 1 and err.splitlines()[0] == (f"quadload: error: --out {study}: report.md was not written by "
+                                               "quadload: not overwriting it (--force replaces it)")
+    assert sorted(p.name for p in study.iterdir()) == ["report.md"]  # no case ran
+
+
+def test_out_at_a_file_or_a_read_only_folder_is_one_line_naming_it(tmp_path, quadload, registered_fmus, monkeypatch):
+    file = tmp_path / "a_file"
+    file.write_text("")
+    readonly = tmp_path / "readonly"
+    readonly.mkdir()
+    readonly.chmod(0o555)
+    if os.geteuid() == 0:  # root may write anywhere: have the system say what it says to anyone else
+        from orchestrator import run_folder
+        monkeypatch.setattr(run_folder.os, "access", lambda path, mode: Path(path) != readonly)
+    sweep = tmp_path / "sw.toml"
+    sweep.write_text(STUDY_SWEEP)
+    commands = [run_argv, lambda out: ["export", SCENARIOS / "toy_loop.toml", "--out", out, "--fmus", registered_fmus],
+                lambda out: ["study", sweep, "--out", out]]
+    for command in commands:
+        for out, says in ((file, "not a folder (a file is there)"),
+                          (file / "sub", f"cannot be made: {file} is a file, not a folder"),
+                          (readonly, "read-only folder (this user may not write in it)")):
+            rc, _, err = quadload(*command(out, 0.2) if command is run_argv else command(out))
+            assert rc == 1 and err.splitlines()[0] == f"quadload: error: --out {out}: {says}", err
+    assert list(readonly.iterdir()) == []
 
 
 # -- a study whose worker is killed ------------------------------------------------------------
