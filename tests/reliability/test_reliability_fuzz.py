@@ -111,7 +111,8 @@ def check_scenario_error(e: ScenarioError, path) -> None:
     if e.key:
         assert text.startswith(f"{e.where}: {e.key}: ") and len(text) > len(f"{e.where}: {e.key}: ") + 5, text
     else:  # only for what concerns the whole file, or a --set without a key
-        assert re.search(r"not valid TOML|no such scenario file|cannot read|expected KEY=VALUE", text), text
+        assert re.search(r"not valid TOML|no such scenario file|cannot read|not a scenario file|nested more than|"
+                         r"expected KEY=VALUE", text), text
 
 
 def check_failed_run(error: str, structure) -> None:

@@ -384,7 +384,8 @@ def test_a_full_disk_ends_the_run_with_one_line(tmp_path, quadload):  # noqa: F8
     (out / "results.csv").symlink_to("/dev/full")
     rc, _, err = quadload(*run_argv(out, 0.5, "--force"))
     assert rc == 1 and "Traceback" not in err
-    assert err.splitlines() == [f"quadload: note: {out}: overwriting results.csv, which quadload did not write (--force)",
+    assert err.splitlines() == [f"quadload: note: {out}: overwriting results.csv, which quadload did not write "
+                                "(--force)",
                                 f"quadload: run failed: cannot write {out / 'results.csv'}: [Errno 28] No space left "
                                 "on device (nothing was kept)"]
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
