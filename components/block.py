@@ -163,8 +163,8 @@ class Block:
         """A step ends with finite Real outputs, or fails naming the first that is not (a host reads them
         as given: a NaN passed on is a wrong result with no one told)."""
         for v in self.interface.variables:
-            if v.causality == "output" and v.type == "Real" and not math.isfinite(self.values[v.name]):
-                raise NumericalError(f"{self.interface.model_name}: output {v.name} is not finite at t = {t}")
+            if v.causality == "output" and v.type == "Real" and not math.isfinite(x := self.values[v.name]):
+                raise NumericalError(f"{self.interface.model_name}: output {v.name} is {float(x)} at t = {t}")
 
     # -- to implement -------------------------------------------------------------
     def setup(self, start_time: float) -> None:

@@ -76,9 +76,9 @@ static int values_problem(Problems *p, const Model *m) {
 
 QlStatus ql_check_outputs(Model *m, double t) {
     const QlVariable *v = ql_first_not_finite(&m->r, QL_OUTPUT);
-    char b[QL_REPR_MAX];
-    return v ? ql_fail(m, QL_NUMERICAL_ERROR, "%s: output %s is not finite at t = %s", MODEL_IDENTIFIER, v->name,
-                       ql_repr(t, b)) : QL_OK;
+    char x[QL_REPR_MAX], b[QL_REPR_MAX];
+    return v ? ql_fail(m, QL_NUMERICAL_ERROR, "%s: output %s is %s at t = %s", MODEL_IDENTIFIER, v->name,
+                       ql_repr(QL_REALS(m)[v->slot], x), ql_repr(t, b)) : QL_OK;
 }
 
 int ql_state_problem(const Flow *f, const Model *m, char *why, size_t size) {

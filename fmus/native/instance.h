@@ -33,7 +33,7 @@ typedef struct {
 int ql_state_problem(const Flow *f, const Model *m, char *why, size_t size);
 
 /* After a step to t or an evaluation: QL_OK when every Real output is finite, else a NumericalError
-   naming the first that is not (components/block.py check_outputs, in its words) */
+   naming the first that is not and its value (components/block.py check_outputs, in its words) */
 QlStatus ql_check_outputs(Model *m, double t);
 
 #endif

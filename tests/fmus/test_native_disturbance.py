@@ -139,11 +139,11 @@ def test_extreme_tables_follow_numpy_and_refuse_what_is_not_finite(native, tmp_p
     held = tmp_path / "held.csv"
     held.write_text(HEADER + "-1e308,0,0,0,1,0,0\n1e308,0,0,0,1,0,0\n")
     assert extreme_step(native, extreme, -5e307, 1e307) == (
-        "Disturbance.do_step(t=-5e+307, h=1e+307) failed: NumericalError: Disturbance: output dist.F[1] is not "
-        "finite at t = -4e+307")
+        "Disturbance.do_step(t=-5e+307, h=1e+307) failed: NumericalError: Disturbance: output dist.F[1] is nan "
+        "at t = -4e+307")
     assert extreme_step(native, extreme, 1e308, 2e292) == (
-        "Disturbance.do_step(t=1e+308, h=2e+292) failed: NumericalError: Disturbance: output dist.F[1] is not "
-        "finite at t = 1.0000000000000002e+308")
+        "Disturbance.do_step(t=1e+308, h=2e+292) failed: NumericalError: Disturbance: output dist.F[1] is -inf "
+        "at t = 1.0000000000000002e+308")
     assert extreme_step(native, extreme, 1e308, 7.9e307) is None
     assert extreme_step(native, held, 0.0, 9e307) is None
 

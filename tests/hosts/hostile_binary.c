@@ -1,23 +1,26 @@
 /* An FMU binary that misbehaves around a real one, for the tests of signals that come during an
    FMI call (tests/reliability/test_reliability_signals.py; tests/support/hostile_fmu.py packs it).
 
-   It is linked against the real binary, real.so beside it: every fmi2 function it does not define
-   is the real one (a library's dependencies answer dlsym on its handle). The functions below pass
-   the call on too, except that one chosen call first misbehaves as hostile.txt beside the binary
-   says, in one line
+   It is linked against the real binary, REAL beside it: every fmi2 function it does not define is
+   the real one (a library's dependencies answer dlsym on its handle). The functions below pass the
+   call on too, except that one chosen call first misbehaves as hostile.txt beside the binary says,
+   in one line
 
-       FUNCTION NTH ACT MARKER
+       FUNCTION NTH ACT MARKER REAL
 
-   FUNCTION: Instantiate, ExitInitializationMode, DoStep or Terminate; NTH: its nth call in the
-   process (from 1); MARKER: a file written when the act begins (what a test waits for); ACT:
+   FUNCTION: Instantiate, ExitInitializationMode, DoStep, Terminate or GetReal; NTH: its nth call in
+   the process (from 1); MARKER: a file written when the act begins (what a test waits for); ACT:
        raise:N[,N...]  raise signal N (then each next one) in this process, then log three messages: the
                  signal comes as C code runs and Python first sees it inside the logger callback
        wait      sleep until a signal interrupts the sleep, then log three messages
+       inf       (GetReal) from the nth call on, every value read is +inf: an FMU that publishes what
+                 ours never do, for the master's own checks of the values it passes on
    The messages are fmi2Warning "hostile: message K of 3 after the signal". */
 #define _GNU_SOURCE   /* dladdr */
 #include <dlfcn.h>
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -31,7 +34,7 @@ __attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no
 
 static struct {
     int loaded;
-    char function[64], act[32], marker[PATH_MAX];
+    char function[64], act[32], marker[PATH_MAX], real_name[256];
     long nth, calls;
     void *real;
     fmi2CallbackFunctions cb;
@@ -43,18 +46,19 @@ static void load(void) {
     hostile.loaded = 1;
     Dl_info me;
     if (!dladdr((void *)load, &me)) abort();
-    char dir[PATH_MAX], path[PATH_MAX + 16];
+    char dir[PATH_MAX], path[PATH_MAX + 300];
     snprintf(dir, sizeof dir, "%s", me.dli_fname);
     char *slash = strrchr(dir, '/');
     if (slash) *slash = '\0';
-    snprintf(path, sizeof path, "%s/real.so", dir);
-    hostile.real = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!hostile.real) abort();
     snprintf(path, sizeof path, "%s/hostile.txt", dir);
     FILE *f = fopen(path, "r");
-    if (!f || fscanf(f, "%63s %ld %31s %4095s", hostile.function, &hostile.nth, hostile.act, hostile.marker) != 4)
+    if (!f || fscanf(f, "%63s %ld %31s %4095s %255s", hostile.function, &hostile.nth, hostile.act, hostile.marker,
+                     hostile.real_name) != 5)
         abort();
     fclose(f);
+    snprintf(path, sizeof path, "%s/%s", dir, hostile.real_name);
+    hostile.real = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!hostile.real) abort();
 }
 
 static void *real(const char *function) {
@@ -118,4 +122,14 @@ fmi2Status fmi2Terminate(fmi2Component c) {
     fmi2TerminateTYPE *next = (fmi2TerminateTYPE *)real("fmi2Terminate");
     misbehave("Terminate");
     return next(c);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    fmi2GetRealTYPE *next = (fmi2GetRealTYPE *)real("fmi2GetReal");
+    fmi2Status s = next(c, vr, n, value);
+    if (strcmp(hostile.function, "GetReal") == 0 && strcmp(hostile.act, "inf") == 0 && ++hostile.calls >= hostile.nth) {
+        if (hostile.calls == hostile.nth) say("publishing inf\n");
+        for (size_t k = 0; k < n; k++) value[k] = INFINITY;
+    }
+    return s;
 }

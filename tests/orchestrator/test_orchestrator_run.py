@@ -76,16 +76,21 @@ def test_a_failing_fmu_stops_the_run_cleanly(tmp_path, registered_fmus, fmi_call
         assert sorted(fmi_calls.instantiated) == sorted(fmi_calls.freed) == ["faulty", "integrator"]
 
 
-def test_a_nan_in_a_recorded_output_stops_the_run(tmp_path, scenario_file, registered_fmus, fmi_calls):
+def test_an_input_that_makes_an_output_inf_stops_the_run_at_that_step(tmp_path, scenario_file, registered_fmus,
+                                                                       fmi_calls):
+    """The FMU refuses the step whose output would be inf (the master's own check of what an FMU
+    publishes: tests/reliability/test_reliability_numerics.py, with an FMU that does publish it)."""
     path = scenario_file(RAMP_INTO_GAIN + """[[overrides]]
     variable = "gain.u"
     value = inf
     start_time = 0.5
     """)
     r = run_scenario(path, tmp_path / "nan", (), "fmu", registered_fmus)
-    assert r.status == "failed" and r.error == "instance 'gain': recorded value y is inf at t = 0.6 s"
+    assert r.status == "failed" and r.error == (
+        "instance 'gain': fmi2DoStep returned discard at t = 0.5 s: ToyGain.do_step(t=0.5, h=0.1) failed: "
+        "NumericalError: ToyGain: output y is inf at t = 0.6")
     res = read_csv(r.csv)
-    assert res["time"][-1] == 0.6 and np.isinf(res["gain.y"][-1]) and res["gain.y"][-2] == 2 * 0.5
+    assert res["time"][-1] == 0.5 and np.all(np.isfinite(res["gain.y"]))
     assert len(fmi_calls.instantiated) == len(fmi_calls.freed) == 2
 
 

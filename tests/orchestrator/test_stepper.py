@@ -59,7 +59,8 @@ def test_a_failed_step_fails_the_same_way_and_keeps_the_same_rows(tmp_path, monk
 
 
 def test_a_non_finite_output_is_refused_the_same_way(tmp_path, monkeypatch):
-    # gain * u = 1e310 overflows: x is inf after the first step, and only the row at t = 0 is kept
+    # gain * u = 1e310 overflows: the integrator refuses the first step, whose x would be inf, and only
+    # the row at t = 0 is kept
     path = tmp_path / "overflow.toml"
     path.write_text(textwrap.dedent("""\
         stop_time = 1.0
@@ -78,7 +79,8 @@ def test_a_non_finite_output_is_refused_the_same_way(tmp_path, monkeypatch):
         """))
     (rp, csv_p, _), (rc, csv_c, _) = both(tmp_path, monkeypatch, path, [])
     assert rp.status == rc.status == "failed"
-    assert rp.error == "instance 'ramp': output x is inf at t = 0.1 s: it feeds gain.u"
+    assert rp.error == ("instance 'ramp': fmi2DoStep returned discard at t = 0.0 s: ToyIntegrator.do_step(t=0.0, h=0.1) "
+                        "failed: NumericalError: ToyIntegrator: output x is inf at t = 0.1")
     assert rc.error == rp.error and csv_c == csv_p and len(csv_p.splitlines()) == 2
 
 

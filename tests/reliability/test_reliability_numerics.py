@@ -5,6 +5,7 @@ once, on stderr and in summary.json, with either backend."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from components.block import Block
 from components.interface import Interface, Variable
 from orchestrator.run import run_scenario
 
+from support.hostile_fmu import hostile
 from support.scenarios import HOVERING_PLANT, RAMP_INTO_GAIN, SCENARIOS
 
 BACKENDS = ("fmu", "direct")
@@ -58,6 +60,7 @@ def test_a_state_overflowing_to_inf_stops_the_plant_naming_the_variables(tmp_pat
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_non_finite_output_never_crosses_a_connection(tmp_path, scenario_file, registered_fmus, backend):
+    """Our FMUs refuse the step that would publish it (fmus/native/fmi2.c, Block.check_outputs)."""
     path = scenario_file(RAMP_INTO_GAIN + """[[overrides]]
     variable = "ramp.u"
     value = -inf
@@ -66,9 +69,48 @@ def test_a_non_finite_output_never_crosses_a_connection(tmp_path, scenario_file,
     variables = ["gain.y"]
     """)
     r = run_scenario(path, tmp_path / backend, (), backend, registered_fmus)
-    assert r.status == "failed" and r.error == "instance 'ramp': output x is -inf at t = 0.6 s: it feeds gain.u"
+    assert r.status == "failed" and r.error == (
+        "instance 'ramp': fmi2DoStep returned discard at t = 0.5 s: ToyIntegrator.do_step(t=0.5, h=0.1) failed: "
+        "NumericalError: ToyIntegrator: output x is -inf at t = 0.6")
     res = read_csv(r.csv)
     assert res["time"][-1] == 0.5 and np.all(np.isfinite(res["gain.y"]))  # gain never saw it
+
+
+@pytest.fixture(scope="module")
+def publishing_inf(tmp_path_factory, toy_fmus):
+    """publishing_inf(model, nth) -> a copy of the toy FMU `model` whose fmi2GetReal reads +inf from its
+    nth call on (tests/hosts/hostile_binary.c): an FMU that publishes what ours never do."""
+    root = tmp_path_factory.mktemp("publishing_inf")
+
+    def make(model: str, nth: int) -> Path:
+        folder = root / f"{model}_{nth}"
+        return hostile(toy_fmus[model], folder / f"{model}.fmu", root / f"shim_{model}", "GetReal", "inf",
+                       folder / "marker", nth)
+    return make
+
+
+def scenario_with(scenario_file, text: str, fmus: dict) -> Path:
+    return scenario_file(text + "[fmus]\n" + "".join(f'{m} = "{p}"\n' for m, p in fmus.items()))
+
+
+@pytest.mark.parametrize("connected", [True, False])
+def test_the_master_stops_at_an_fmus_non_finite_value(tmp_path, scenario_file, registered_fmus, publishing_inf,
+                                                      connected):
+    """From another FMU, the master's own check: a connected output is refused before it crosses (the
+    rows before it kept), a recorded one is written with the row that holds it, and the run stops
+    there, naming the instance, the variable and the time (the 5th read, at t = 0.4 s)."""
+    model = "ToyIntegrator" if connected else "ToyGain"
+    path = scenario_with(scenario_file, RAMP_INTO_GAIN + '[record]\nvariables = ["gain.y", "ramp.x"]\n',
+                         {model: publishing_inf(model, 5)})
+    r = run_scenario(path, tmp_path / "run", (), "fmu", registered_fmus)
+    res = read_csv(r.csv)
+    assert r.status == "failed"
+    if connected:
+        assert r.error == "instance 'ramp': output x is inf at t = 0.4 s: it feeds gain.u"
+        assert res["time"].tolist() == [0.0, 0.1, 0.2, 0.3] and np.all(np.isfinite(res["gain.y"]))
+    else:
+        assert r.error == "instance 'gain': recorded value y is inf at t = 0.4 s"
+        assert res["time"][-1] == 0.4 and np.isinf(res["gain.y"][-1]) and np.all(np.isfinite(res["gain.y"][:-1]))
 
 
 def test_a_rotation_drifting_off_so3_stops_the_run(tmp_path, monkeypatch):

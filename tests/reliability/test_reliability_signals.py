@@ -183,8 +183,9 @@ def test_a_signal_while_a_failed_run_closes_its_instances_ends_it_interrupted_wi
     sc, _ = loop("Terminate", f"raise:{int(signal.SIGTERM)}")
     out = tmp_path / "out"
     summary = _ended(_run(sc, out, "--set", "integrator.gain=1e300"), out, signal.SIGTERM)
-    assert summary["error"] == ("interrupted by SIGTERM at t = 0.01 s; instance 'integrator': output x is inf at "
-                                "t = 0.02 s: it feeds gain.u")
+    assert summary["error"] == ("interrupted by SIGTERM at t = 0.01 s; instance 'integrator': fmi2DoStep returned "
+                                "discard at t = 0.01 s: ToyIntegrator.do_step(t=0.01, h=0.01) failed: NumericalError: "
+                                "ToyIntegrator: output x is inf at t = 0.02")
     assert (out / "results.csv").read_bytes().count(b"\n") == 3  # the header, the rows at t = 0 and 0.01 s
 
 

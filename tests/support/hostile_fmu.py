@@ -12,12 +12,18 @@ from support.native_hosts import FMI_HEADERS, HOSTS, cc
 BINARIES = "binaries/linux64"
 
 
+def real_name(shim_folder: Path) -> str:
+    """The name the real binary has beside its shim: one per shim, as a process that loads two shims
+    would bind the second to the first's real binary if both had the same name."""
+    return f"real_{shim_folder.name}.so"
+
+
 def compile_shim(folder: Path, real_binary: Path) -> Path:
-    """hostile_binary.c linked against a copy of `real_binary` (as real.so) in `folder`."""
+    """hostile_binary.c linked against a copy of `real_binary` (as real_name(folder)) in `folder`."""
     folder.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(real_binary, folder / "real.so")
+    shutil.copyfile(real_binary, folder / real_name(folder))
     return cc([HOSTS / "hostile_binary.c"], folder / "shim.so", "-shared", "-fPIC", f"-I{FMI_HEADERS}",
-              f"-L{folder}", "-Wl,--no-as-needed", "-l:real.so", "-Wl,-rpath,$ORIGIN", "-ldl")
+              f"-L{folder}", "-Wl,--no-as-needed", f"-l:{real_name(folder)}", "-Wl,-rpath,$ORIGIN", "-ldl")
 
 
 def hostile(fmu: Path, out: Path, shim_folder: Path, function: str, act: str, marker: Path, nth: int = 1) -> Path:
@@ -31,9 +37,9 @@ def hostile(fmu: Path, out: Path, shim_folder: Path, function: str, act: str, ma
         real.parent.mkdir(parents=True, exist_ok=True)
         real.write_bytes(entries[binary])
         compile_shim(shim_folder, real)
-    entries[f"{BINARIES}/real.so"] = entries[binary]
+    entries[f"{BINARIES}/{real_name(shim_folder)}"] = entries[binary]
     entries[binary] = (shim_folder / "shim.so").read_bytes()
-    entries[f"{BINARIES}/hostile.txt"] = f"{function} {nth} {act} {marker}\n".encode()
+    entries[f"{BINARIES}/hostile.txt"] = f"{function} {nth} {act} {marker} {real_name(shim_folder)}\n".encode()
     out.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
         for name, data in entries.items():
