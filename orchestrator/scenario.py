@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
 import re
-import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from components.text_file import FileRefused, read_file
 
 from . import patterns, quadrotors, timebase
 from .coupling import SCHEMES
@@ -402,33 +402,15 @@ def _inner_key(key: str, part, index: bool, depth: int) -> str:
     return f"{key}[{part}]" if index else f"{key}.{part}" if key else str(part)
 
 
-_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
-          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
-
-
 def read_text_file(path: Path, what: str, cap: int = MAX_FILE_BYTES) -> str:
-    """The text of a scenario or sweep file: a regular file of at most `cap` bytes in UTF-8;
-    ScenarioError naming the file otherwise. A FIFO, device or folder is refused before it is read
-    (a FIFO is opened without waiting for a writer)."""
+    """The text of a scenario or sweep file: a regular file of at most `cap` bytes in UTF-8, read as
+    every untrusted file is (components/text_file.py: a FIFO, device or folder refused before it is
+    read); ScenarioError naming the file otherwise."""
     file = str(path)
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except FileNotFoundError:
-        raise ScenarioError(file, "", f"no such {what} file") from None
-    except OSError as e:
-        raise ScenarioError(file, "", f"cannot read: {e.strerror}") from None
-    mode = os.fstat(fd).st_mode
-    if not stat.S_ISREG(mode):
-        os.close(fd)
-        kind = next((k for test, k in _KINDS if test(mode)), "not a regular file")
-        raise ScenarioError(file, "", f"is {kind}, not a {what} file (a regular TOML file)")
-    with open(fd, "rb") as f:
-        try:
-            data = f.read(cap + 1)
-        except OSError as e:
-            raise ScenarioError(file, "", f"cannot read: {e.strerror}") from None
-    if len(data) > cap:
-        raise ScenarioError(file, "", f"larger than {cap} bytes: not a {what} file (they are a few kB)")
+        data = read_file(file, cap, f"the limit of a {what} file")
+    except FileRefused as e:
+        raise ScenarioError(file, "", f"no such {what} file" if e.absent else f"cannot read: {e.reason}") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:

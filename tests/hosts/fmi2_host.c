@@ -480,7 +480,7 @@ static void print_tally(const char *label, const Tally *t)
     printf("\n");
 }
 
-/* One absurd step from the good state: "step t=T h=H: STATUS finite|not finite|-: message" */
+/* One absurd step from the good state (a host may give any t): "step t=T h=H: STATUS finite|not finite|-: message" */
 static void absurd_step(const Campaign *g, double t, double h)
 {
     fmi2Status s;
@@ -533,9 +533,9 @@ static int hostile(const Run *run, double *rows)
     }
     print_tally("random", &random);
     if (!status) {
-        absurd_step(&g, g.t, 1e19);
-        absurd_step(&g, g.t, 1e300);
-        absurd_step(&g, g.t, DBL_MAX);
+        absurd_step(&g, 0.0, 1e19);
+        absurd_step(&g, 0.0, 1e300);
+        absurd_step(&g, 0.0, DBL_MAX);
         absurd_step(&g, 1e20, 1e-3);                /* t + h == t */
     }
 done:

@@ -176,19 +176,19 @@ def test_a_scenario_or_sweep_file_that_is_a_device_a_fifo_a_folder_or_huge_is_re
         f.truncate(16 * 2**20 + 1)
     link = tmp_path / "zero.toml"
     link.symlink_to("/dev/zero")
-    for path, says in ((Path("/dev/zero"), "is a character device, not a scenario file (a regular TOML file)"),
-                       (link, "is a character device, not a scenario file (a regular TOML file)"),
-                       (fifo, "is a FIFO, not a scenario file (a regular TOML file)"),
-                       (tmp_path, "is a folder, not a scenario file (a regular TOML file)"),
-                       (huge, "larger than 16777216 bytes: not a scenario file (they are a few kB)")):
+    for path, says in ((Path("/dev/zero"), "cannot read: not a regular file: a character device"),
+                       (link, "cannot read: not a regular file: a character device"),
+                       (fifo, "cannot read: not a regular file: a FIFO"),
+                       (tmp_path, "cannot read: not a regular file: a folder"),
+                       (huge, "cannot read: 16777217 bytes, more than the limit of a scenario file = 16777216")):
         assert _first_line_of(tmp_path, "run", path, "--out", tmp_path / "out") == f"quadload: error: {path}: {says}"
     assert _first_line_of(tmp_path, "study", fifo, "--out", tmp_path / "study") == \
-        f"quadload: error: {fifo}: is a FIFO, not a sweep file (a regular TOML file)"
+        f"quadload: error: {fifo}: cannot read: not a regular file: a FIFO"
     sweep = tmp_path / "sw.toml"
     sweep.write_text(f'base = "{Path("/dev/zero")}"\n[grid]\n"gain.k" = [1.0]\n')
     assert _first_line_of(tmp_path, "study", sweep, "--out", tmp_path / "study") == (
-        f"quadload: error: {sweep}: base: cannot read the base scenario: /dev/zero: is a character device, not a "
-        "scenario file (a regular TOML file)")
+        f"quadload: error: {sweep}: base: cannot read the base scenario: /dev/zero: cannot read: not a regular file: "
+        "a character device")
     assert not (tmp_path / "out").exists() and not (tmp_path / "study").exists()
 
 
@@ -226,3 +226,62 @@ def test_info_on_a_bad_fmu_says_what_run_says_in_one_line(tmp_path, registered_f
     rc, _, err = quadload("run", path, "--fmus", fmus, "--out", tmp_path / "out")
     assert rc == 1 and err.splitlines() == [f"quadload: error: {path}: instances.gain.model: {fmu} is not a usable "
                                             f"FMU: {said}"]
+
+
+def _hostile_tables(tmp_path) -> dict[str, str]:
+    """Path -> what quadload says of it after "PATH: " (a device, a FIFO, a folder, a private file)."""
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    unreadable = "cannot be read as a CSV table ({})"
+    shadow = Path("/etc/shadow")
+    said = {"/dev/zero": unreadable.format("not a regular file: a character device"),
+            str(fifo): unreadable.format("not a regular file: a FIFO"),
+            str(tmp_path): unreadable.format("not a regular file: a folder")}
+    if shadow.exists():
+        said[str(shadow)] = ("field 1 of the header is not a column name; allowed: time, F1, F2, F3, M1, M2, M3"
+                             if os.access(shadow, os.R_OK) else unreadable.format("Permission denied"))
+    return said
+
+
+def _limited(limit: int):
+    def apply():
+        import resource
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    return apply
+
+
+def test_a_table_file_that_is_a_device_a_fifo_a_folder_or_private_ends_check_and_run_cleanly(tmp_path, registered_fmus):
+    """`quadload check` and `run` of a Disturbance whose table.file is /dev/zero, a FIFO nobody writes, a
+    folder or /etc/shadow: exit 1 with the problem named, nothing of the file in stderr or summary.json,
+    each under a 30 s hang watchdog and an address space of 1 GiB (what filled the memory or blocked)."""
+    import subprocess
+    import sys
+    import time
+    tables = _hostile_tables(tmp_path)
+    secrets = [Path("/etc/shadow").read_text().split(":")[0] + ":"] if os.access("/etc/shadow", os.R_OK) else []
+    children = []
+    for k, path in enumerate(tables):
+        scenario = tmp_path / f"s{k}.toml"
+        scenario.write_text(f'stop_time = 0.01\nstep = 0.005\nfmu_dir = "{registered_fmus}"\n'
+                            f'[instances.disturbance]\nmodel = "Disturbance"\n'
+                            f'parameters = {{ profile = "table", "table.file" = "{path}" }}\n')
+        for command in ("check", "run"):
+            argv = [sys.executable, "-m", "orchestrator", command, str(scenario)]
+            argv += ["--out", str(tmp_path / f"out{k}")] if command == "run" else []
+            children.append((path, command, k, time.monotonic(),
+                             subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                              cwd=ROOT, preexec_fn=_limited(2**30))))
+    for path, command, k, started, child in children:
+        out, err = child.communicate(timeout=30)
+        print(f"\n{command} {path}: {time.monotonic() - started:.2f} s")
+        where = f'disturbance.table.file = "{path}" (set in {tmp_path / f"s{k}.toml"}: ' \
+                'instances.disturbance.parameters."table.file")'
+        first = f"{where}: {path}: {tables[path]}"
+        assert child.returncode == 1 and "Traceback" not in err, err
+        if command == "check":
+            assert err.splitlines()[:2] == ["quadload: error: 1 parameter problem:", f"  {first}"], err
+        else:
+            assert err.splitlines()[0] == f"quadload: run failed: {first}", err
+            summary = (tmp_path / f"out{k}" / "summary.json").read_text()
+            assert '"status": "failed"' in summary and not any(s in summary for s in secrets)
+        assert not any(s in err + out for s in secrets)
