@@ -8,7 +8,7 @@ import pytest
 
 from components.errors import NumericalError, ParameterError
 from components.plant.block import ElasticPlant, ReducedPlant
-from components.plant.params import PlantParams
+from components.plant.params import MAX_SUBSTEPS, PlantParams, substeps
 
 
 def init_with(**values):
@@ -108,3 +108,24 @@ def test_bad_cable_eps_parameters_are_named(name, value):
     b.set(name, value)
     with pytest.raises(ParameterError, match=name.replace(".", r"\.")):
         b.initialize(0.0)
+
+
+@pytest.mark.parametrize("block", [ElasticPlant, ReducedPlant])
+@pytest.mark.parametrize("h", [1e19, 1e300, float.fromhex("0x1.fffffffffffffp+1023")])
+def test_a_step_needing_more_than_max_substeps_is_refused_before_it_starts(block, h):
+    """The integrators count sub-steps of integrator.max_step (1 ms by default) before taking any:
+    10^7 is the most one step takes, so 10^4 s is the longest step, and these are refused whole."""
+    b = block()
+    b.initialize(0.0)
+    before = b.get("load.x[3]")
+    with pytest.raises(ParameterError) as e:
+        b.step(0.0, h)
+    assert str(e.value) == (f"parameter 'integrator.max_step': sets sub-steps of 0.001 s, so a step of {h!r} s would "
+                            f"take {h / 1e-3:.3g} of them, more than the 10000000 one step may take; take shorter steps")
+    assert b.get("load.x[3]") == before
+
+
+def test_max_substeps_is_the_most_a_step_takes():
+    assert substeps(10.0, 1e-6, "p") == MAX_SUBSTEPS == 10_000_000
+    with pytest.raises(ParameterError):
+        substeps(10.000001, 1e-6, "p")

@@ -365,3 +365,25 @@ def test_a_rejected_step_is_undone_by_restoring_a_state(plant_fmu, open_fmu):
     fm.setFMUstate(state)
     fm.freeFMUstate(state)
     assert drive(f, 10, 10) == first
+
+
+@pytest.mark.parametrize("prm, param", [({}, "integrator.max_step"), ({"cable.k": 1e9}, "cable.k")])
+def test_a_step_of_too_many_substeps_is_refused_as_the_block_refuses_it(plant_fmu, open_fmu, prm, param):
+    """More than MAX_SUBSTEPS sub-steps: fmi2Error before anything moved, naming the parameter that
+    sets the sub-step (the stable one of a stiff cable), in the block's words; then the instance
+    takes an ordinary step, as an untouched one does."""
+    f = fmu(open_fmu, plant_fmu, **prm)
+    f.initialize(0.0)
+    b = ElasticPlant()
+    for k, v in prm.items():
+        b.set(k, v)
+    b.initialize(0.0)
+    with pytest.raises(ParameterError) as e:
+        b.step(0.0, 1e19)
+    assert e.value.name == param and "more than the 10000000 one step may take" in str(e.value)
+    assert fmu_failure(f, lambda: f.step(0.0, 1e19), 3) == f"ParameterError: {e.value}"
+    untouched = fmu(open_fmu, plant_fmu, "b", **prm)
+    untouched.initialize(0.0)
+    for g in (f, untouched):
+        g.step(0.0, H)
+    assert f.row() == untouched.row()
