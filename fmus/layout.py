@@ -163,6 +163,11 @@ def header(lay: Layout, model_header: str) -> str:
             start, text = _c_double(float(v.start)), "0"
         lines.append(f"    {{{_c_string(v.name)}, QL_{v.type.upper()}, {CAUSALITY[v.causality]}, "
                      f"{lay.slot(v.name)}, {start}, {text}}},")
-    lines += ["};", "#else", "extern const QlVariable QL_VARIABLES[N_VARIABLES];", "#endif", "",
+    # the Real outputs' slots in interface order: what a host checks after every step, without a search
+    outputs = [str(lay.slot(v.name)) for v in iface.variables if v.causality == "output" and v.type == "Real"]
+    lines += ["};", f"const int QL_OUTPUT_REALS[{max(1, len(outputs))}] = {{{', '.join(outputs) or '-1'}}};",
+              "#else", "extern const QlVariable QL_VARIABLES[N_VARIABLES];",
+              f"extern const int QL_OUTPUT_REALS[{max(1, len(outputs))}];", "#endif",
+              f"#define N_OUTPUT_REALS {len(outputs)}", "",
               f"#include {_c_string(model_header)}", "", "#endif", ""]
     return "\n".join(lines)

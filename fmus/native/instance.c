@@ -3,8 +3,6 @@
    is public, so every field behind it is checked here as untrusted input. */
 #include "instance.h"
 
-#include "model_common.h"
-
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -58,7 +56,6 @@ static int flow_problem(Problems *p, const Flow *f, const Model *m) {
     return 0;
 }
 
-#define INTEGERS(m) ((const int *)&(m)->i)
 #define BOOLEANS(m) ((const int *)&(m)->b)
 #define STRINGS(m) ((const char (*)[QL_STRING_MAX])&(m)->s)
 
@@ -75,10 +72,15 @@ static int values_problem(Problems *p, const Model *m) {
 }
 
 QlStatus ql_check_outputs(Model *m, double t) {
-    const QlVariable *v = ql_first_not_finite(&m->r, QL_OUTPUT);
-    char x[QL_REPR_MAX], b[QL_REPR_MAX];
-    return v ? ql_fail(m, QL_NUMERICAL_ERROR, "%s: output %s is %s at t = %s", MODEL_IDENTIFIER, v->name,
-                       ql_repr(QL_REALS(m)[v->slot], x), ql_repr(t, b)) : QL_OK;
+    const double *reals = QL_REALS(m);
+    for (int k = 0; k < N_OUTPUT_REALS; k++) {
+        double value = reals[QL_OUTPUT_REALS[k]];
+        if (isfinite(value)) continue;
+        char x[QL_REPR_MAX], b[QL_REPR_MAX];
+        return ql_fail(m, QL_NUMERICAL_ERROR, "%s: output %s is %s at t = %s", MODEL_IDENTIFIER,
+                       ql_variable_of_real(QL_OUTPUT_REALS[k])->name, ql_repr(value, x), ql_repr(t, b));
+    }
+    return QL_OK;
 }
 
 int ql_state_problem(const Flow *f, const Model *m, char *why, size_t size) {

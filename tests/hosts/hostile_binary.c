@@ -12,7 +12,7 @@
    the process (from 1); MARKER: a file written when the act begins (what a test waits for); ACT:
        raise:N[,N...]  raise signal N (then each next one) in this process, then log three messages: the
                  signal comes as C code runs and Python first sees it inside the logger callback
-       wait      sleep until a signal interrupts the sleep, then log three messages
+       wait      wait until a signal comes, then log three messages
        inf       (GetReal) from the nth call on, every value read is +inf: an FMU that publishes what
                  ours never do, for the master's own checks of the values it passes on
    The messages are fmi2Warning "hostile: message K of 3 after the signal". */
@@ -20,12 +20,12 @@
 #include <dlfcn.h>
 #include <errno.h>
 #include <limits.h>
+#include <pthread.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "fmi2Functions.h"
 
@@ -84,13 +84,21 @@ static void log_three(void) {
 static void misbehave(const char *function) {
     load();
     if (strcmp(function, hostile.function) != 0 || ++hostile.calls != hostile.nth) return;
-    struct timespec long_sleep = {1000, 0};
     if (strncmp(hostile.act, "raise:", 6) == 0) {
         say("raising\n");
         for (char *next = hostile.act + 5; *next == ':' || *next == ',';) raise((int)strtol(next + 1, &next, 10));
     } else if (strcmp(hostile.act, "wait") == 0) {
+        /* the ending signals blocked from before the marker until the wait, which unblocks them as it
+           begins: one sent once the marker is there cannot come before the wait and be missed */
+        sigset_t ending, before;
+        sigemptyset(&ending);
+        sigaddset(&ending, SIGINT);
+        sigaddset(&ending, SIGTERM);
+        sigaddset(&ending, SIGHUP);
+        pthread_sigmask(SIG_BLOCK, &ending, &before);
         say("sleeping until a signal\n");
-        while (nanosleep(&long_sleep, NULL) == 0) {}
+        sigsuspend(&before);
+        pthread_sigmask(SIG_SETMASK, &before, NULL);
     } else {
         abort();
     }
