@@ -69,7 +69,8 @@ register("LoadController", "components.control.load_block:LoadController", {"n":
          NativeModel("load_controller", (), ("models/load_law.c", *SHARED)))
 register("AttitudeController", "components.control.attitude:AttitudeController",
          native=NativeModel("attitude_controller", (), ("models/attitude_law.c", *SHARED)))
-register("Disturbance", "components.control.disturbance:Disturbance", native=NativeModel("disturbance"))
+register("Disturbance", "components.control.disturbance:Disturbance",
+         native=NativeModel("disturbance", (), ("models/table.c",)))
 
 QUADROTOR_MODELS = ("Plant", "PlantReduced", "LoadController")
 _SIZED_NAME = re.compile(r"^(?P<base>[A-Za-z][A-Za-z0-9]*)_n(?P<n>[0-9]+)$")

@@ -19,8 +19,6 @@ Profiles (parameter `profile`):
 """
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import replace
 
@@ -30,7 +28,7 @@ from ..block import Block
 from ..errors import ParameterError
 from ..interface import Interface, Variable, variables, vec
 from ..plant.interface import plant_interface
-from ..text_file import FileRefused, read_file
+from ..tables import read_table
 
 PROFILES = ("none", "paper", "constant", "table")
 COLUMNS = ("time", "F1", "F2", "F3", "M1", "M2", "M3")
@@ -45,62 +43,12 @@ def paper_disturbance(t: float) -> tuple[np.ndarray, np.ndarray]:
     return F, M
 
 
-def read_table(path: str, max_bytes: int) -> np.ndarray:
-    """Rows of (time, F1, F2, F3, M1, M2, M3), validated; errors name the file, line and column, and
-    quote nothing of the file but the column names it is to have (a file may be anything a scenario
-    names, a private one too)."""
-    def bad(msg):
-        return ParameterError(FILE, f"{path}: {msg}")
-
-    try:
-        text = read_file(path, max_bytes, MAX_BYTES).decode("utf-8")
-        lines = [(i, row) for i, row in enumerate(csv.reader(io.StringIO(text, newline="")), 1)
-                 if row and any(x.strip() for x in row) and not row[0].lstrip().startswith("#")]
-    except FileRefused as e:
-        raise bad(f"cannot be read as a CSV table ({e.reason})") from None
-    except UnicodeDecodeError as e:
-        raise bad(f"cannot be read as a CSV table (not UTF-8 text: byte {e.start} is invalid)") from None
-    except csv.Error as e:
-        raise bad(f"cannot be read as a CSV table ({e})") from None
-    if not lines:
-        raise bad(f"is empty; it needs a header naming {', '.join(COLUMNS)}")
-    header = [x.strip() for x in lines[0][1]]
-    for k, name in enumerate(header, 1):
-        if name not in COLUMNS:
-            raise bad(f"field {k} of the header is not a column name; allowed: {', '.join(COLUMNS)}")
-        if header.count(name) > 1:
-            raise bad(f"column {name!r} appears twice in the header")
-    for name in COLUMNS:
-        if name not in header:
-            raise bad(f"column {name!r} is missing; the header must name {', '.join(COLUMNS)} (any order)")
-    order = [header.index(name) for name in COLUMNS]
-    rows = []
-    for line, row in lines[1:]:
-        if len(row) != len(header):
-            raise bad(f"line {line} has {len(row)} fields, the header has {len(header)}")
-        vals = []
-        for name, k in zip(COLUMNS, order):
-            try:
-                x = float(row[k])
-            except ValueError:
-                raise bad(f"line {line}, column {name!r}: not a number") from None
-            if not math.isfinite(x):
-                raise bad(f"line {line}, column {name!r}: not a finite number; values must be finite")
-            vals.append(x)
-        if rows and not vals[0] > rows[-1][1][0]:
-            raise bad(f"line {line}: its time does not follow line {rows[-1][0]}'s; times must increase strictly")
-        rows.append((line, vals))
-    if not rows:
-        raise bad("has a header but no data rows")
-    return np.array([r for _, r in rows])
-
-
 class Profile:
     def __init__(self, kind: str, F: np.ndarray, M: np.ndarray, path: str = "", max_bytes: int = MAX_BYTES_DEFAULT):
         if kind not in PROFILES:
             raise ParameterError("profile", f"unknown profile {kind!r}; allowed: {', '.join(PROFILES)}")
         self.kind, self.F, self.M = kind, F, M
-        self.table = read_table(path, max_bytes) if kind == "table" else None
+        self.table = read_table(path, COLUMNS, max_bytes, MAX_BYTES, FILE) if kind == "table" else None
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if self.kind == "paper":

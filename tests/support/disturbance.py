@@ -4,7 +4,7 @@ from __future__ import annotations
 
 HEADER = "time,F1,F2,F3,M1,M2,M3\n"
 BAD_TABLES = [
-    (HEADER + "0,0,0,0,0,0,0\n2,1,1,1,1,1,1\n1,0,0,0,0,0,0\n", r"line 4: its time does not follow line 3's; times must increase strictly"),
+    (HEADER + "0,0,0,0,0,0,0\n2,1,1,1,1,1,1\n1,0,0,0,0,0,0\n", r"line 4: its time does not follow line 3's; time must increase strictly"),
     (HEADER + "0,0,0,0,0,0,0\n0,1,1,1,1,1,1\n", r"line 3: its time does not follow line 2's"),
     (HEADER + "0,0,0,0,0,0,0\n1,nan,0,0,0,0,0\n", r"line 3, column 'F1': not a finite number; values must be finite"),
     (HEADER + "0,0,0,0,0,inf,0\n", r"line 2, column 'M2': not a finite number"),
