@@ -12,19 +12,22 @@ import argparse
 import sys
 from pathlib import Path
 
+from .platforms import PLATFORMS, parse as parse_platforms
 from .registry import FMUS, QUADROTOR_MODELS, QUADROTORS, known, model_name
+from .toolchain import NativeUnavailable
 
 FLAVOURS = ("native", "python")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def build_one(name: str, out: Path, root: Path = ROOT, flavour: str = "native") -> Path:
-    """Build out/<name>.fmu of the given flavour from the sources under `root`."""
+def build_one(name: str, out: Path, root: Path = ROOT, flavour: str = "native", targets: tuple[str, ...] = ()) -> Path:
+    """Build out/<name>.fmu of the given flavour from the sources under `root`; a native one with
+    binaries for this machine and the platforms `targets`."""
     if flavour not in FLAVOURS:
         raise ValueError(f"flavour must be one of {', '.join(FLAVOURS)}, got {flavour!r}")
     if flavour == "native":
         from .native_build import build_native
-        return build_native(name, Path(out), root)
+        return build_native(name, Path(out), root, targets)
     from .python_build import build_one as build_python
     return build_python(name, Path(out), root)
 
@@ -40,6 +43,10 @@ def main(argv=None) -> int:
                          f"{QUADROTORS.start} to {QUADROTORS.stop - 1}; those of 4 are the plain ones)")
     ap.add_argument("--flavour", choices=FLAVOURS, default="native",
                     help="native: C model, no Python needed (default); python: pythonfmu around the Python block")
+    ap.add_argument("--platforms", default="host", metavar="LIST",
+                    help="native: the platforms to carry binaries for: host (this machine's, the default), all, "
+                         "installed (those whose cross compiler is here), or a list such as linux64,win64 "
+                         f"(known: {', '.join(PLATFORMS)})")
     ap.add_argument("--sanitized", action="store_true",
                     help="also build the binary of each registered model (not those sized by --quadrotors) with "
                          "AddressSanitizer and UBSan into the build cache (what the tests' hostile-input campaign loads)")
@@ -47,12 +54,16 @@ def main(argv=None) -> int:
     unknown = [n for n in args.only or () if not known(n)]
     if unknown:
         ap.error(f"--only: no FMU named {', '.join(unknown)}; registered: {', '.join(FMUS)}")
+    try:
+        targets = () if args.platforms == "host" else parse_platforms(args.platforms)
+    except NativeUnavailable as e:
+        ap.error(str(e))
     args.out.mkdir(parents=True, exist_ok=True)
     failed = []
     sized = [model_name(base, n) for n in args.quadrotors for base in QUADROTOR_MODELS]
     for name in dict.fromkeys([*(args.only or FMUS), *sized]):
         try:
-            print(build_one(name, args.out, flavour=args.flavour))
+            print(build_one(name, args.out, flavour=args.flavour, targets=targets))
             if args.sanitized and args.flavour == "native" and name in FMUS:
                 from .native_build import sanitized_binary
                 print(sanitized_binary(name))

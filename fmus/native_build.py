@@ -3,7 +3,8 @@
 An FMU holds
     modelDescription.xml          from the component's Interface (fmus/description.py), listing
                                   sources/ in <SourceFiles>
-    binaries/<platform>/<id>.so   compiled here, IEEE-exact (no fast-math, no contraction), libc and libm only
+    binaries/<platform>/<id>.so   compiled here, IEEE-exact (no fast-math, no contraction), libc and libm only;
+                                  for the build machine's platform, and for others when asked (fmus/platforms.py)
     sources/                      every .c and .h the binary was built from, flat, with the generated
                                   model_layout.h: an importer on another platform compiles the .c files
                                   against its FMI 2.0 headers and gets the same model
@@ -19,7 +20,6 @@ import os
 import platform
 import shutil
 import subprocess
-import sys
 import tempfile
 import uuid
 from pathlib import Path
@@ -29,6 +29,7 @@ from .archive import write_zip
 from .build_cache import cached
 from .description import model_description
 from .layout import header, layout
+from . import platforms
 from .registry import entry, make_block
 from .toolchain import NativeUnavailable, cache_dir, compiler
 
@@ -62,17 +63,11 @@ def fmi_headers() -> Path:
 
 
 def platform_folder() -> str:
-    if sys.platform.startswith("linux") and sys.maxsize > 2**32:
-        return "linux64"
-    if sys.platform == "darwin":
-        return "darwin64"
-    if sys.platform == "win32":
-        return "win64" if sys.maxsize > 2**32 else "win32"
-    raise NativeUnavailable(f"no FMI 2.0 platform name for {sys.platform} ({platform.machine()})")
+    return platforms.host()
 
 
 def library_suffix() -> str:
-    return {"darwin64": ".dylib", "win64": ".dll", "win32": ".dll"}.get(platform_folder(), ".so")
+    return platforms.suffix(platform_folder())
 
 
 def source_files(name: str, root: Path = ROOT) -> dict[str, bytes]:
@@ -125,10 +120,12 @@ def guid_of(sources: dict[str, bytes]) -> str:
     return line.split('"')[1].strip("{}")
 
 
-def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None, flags: tuple = ()) -> Path:
-    """Compile `sources` into dest (a shared library exporting the fmi2 functions); units: the
-    translation units, default every .c file (a file that includes another names fewer); flags
-    after CFLAGS (SANITIZE)."""
+def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None, flags: tuple = (),
+                   platform_name: str | None = None) -> Path:
+    """Compile `sources` into dest (a shared library exporting the fmi2 functions) for the platform
+    (default this machine's); units: the translation units, default every .c file (a file that
+    includes another names fewer); flags after CFLAGS (SANITIZE)."""
+    target = platform_name or platform_folder()
     with tempfile.TemporaryDirectory(prefix=f"quadload_{name}_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
@@ -136,10 +133,11 @@ def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None,
             (src / file).write_bytes(data)
         c_files = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
         # compiled from the folder by bare names: the binary holds no path of this machine
-        cmd = [compiler(), *CFLAGS, *flags, f"-I{fmi_headers()}", "-I.", "-o", "out.so", *c_files, *LIBS]
+        cmd = [*platforms.command(target), *platforms.flags(target, CFLAGS), *flags, f"-I{fmi_headers()}", "-I.",
+               "-o", "out.so", *c_files, *LIBS]
         r = subprocess.run(cmd, cwd=src, capture_output=True, text=True)
         if r.returncode:
-            raise NativeUnavailable(f"compiling the {name} FMU failed:\n{r.stderr.strip()}")
+            raise NativeUnavailable(f"compiling the {name} FMU for {target} failed:\n{r.stderr.strip()}")
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src / "out.so", dest)
     return dest
@@ -152,28 +150,43 @@ def _description(name: str, block, guid: str, sources: dict):
                              needs_execution_tool=False, source_files=c_files)
 
 
-def fmu_entries(name: str, root: Path = ROOT) -> dict[str, bytes]:
+def binary(name: str, platform_name: str, root: Path = ROOT) -> bytes:
+    """The binary of the FMU `name` for a platform: this machine's compiled with the FMU, another's
+    from the build cache (cross-compiled once per source hash)."""
     sources = source_files(name, root)
-    with tempfile.TemporaryDirectory() as tmp:
-        binary = compile_binary(name, sources, Path(tmp) / "fmu.so").read_bytes()
+    if platform_name == platform_folder():
+        with tempfile.TemporaryDirectory() as tmp:
+            return compile_binary(name, sources, Path(tmp) / "fmu.so").read_bytes()
+    return cached_library(f"{name}_{platform_name}", sources, platform_name=platform_name).read_bytes()
+
+
+def fmu_entries(name: str, root: Path = ROOT, targets: tuple[str, ...] = ()) -> dict[str, bytes]:
+    """The files of the FMU `name` with binaries for this machine and `targets` (platform names)."""
+    sources = source_files(name, root)
     md = _description(name, make_block(name), guid_of(sources), sources)
     ElementTree.indent(md, space="\t")
-    entries = {"modelDescription.xml": b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(md) + b"\n",
-               f"binaries/{platform_folder()}/{name}{library_suffix()}": binary}
+    entries = {"modelDescription.xml": b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(md) + b"\n"}
+    for p in dict.fromkeys([platform_folder(), *targets]):
+        entries[f"binaries/{p}/{name}{platforms.suffix(p)}"] = binary(name, p, root)
     entries.update({f"sources/{f}": data for f, data in sources.items()})
     return entries
 
 
-def build_hash(name: str, root: Path = ROOT) -> str:
-    """What a cached FMU is keyed by: its sources (whose GUID hashes them), compiler and platform."""
+def build_hash(name: str, root: Path = ROOT, targets: tuple[str, ...] = ()) -> str:
+    """What a cached FMU is keyed by: its sources (whose GUID hashes them), compiler and platform,
+    and the other platforms it carries with their compilers."""
     h = hashlib.sha256(guid_of(source_files(name, root)).encode())
     h.update(repr((compiler(), platform_folder(), platform.machine(), LIBS)).encode())
+    others = [p for p in dict.fromkeys(targets) if p != platform_folder()]
+    if others:
+        h.update(repr([(p, platforms.command(p), platforms.flags(p, CFLAGS)) for p in others]).encode())
     return h.hexdigest()[:16]
 
 
-def build_native(name: str, out: Path, root: Path = ROOT) -> Path:
-    """out/<name>.fmu, from the build cache when the same sources were built before."""
-    built = cached_build(name, root)
+def build_native(name: str, out: Path, root: Path = ROOT, targets: tuple[str, ...] = ()) -> Path:
+    """out/<name>.fmu with binaries for this machine and `targets`, from the build cache when the same
+    sources were built before."""
+    built = cached_build(name, root, targets)
     return _atomically(out / f"{name}.fmu", lambda tmp: shutil.copyfile(built, tmp))
 
 
@@ -195,23 +208,28 @@ def fmu_cache() -> Path:
     return cache_dir().parent / "fmus"
 
 
-def cached_build(name: str, root: Path = ROOT) -> Path:
-    """The cached FMU of these sources, built now if there is none: atomically, and once when several
-    processes ask at the same time (fmus/build_cache.py)."""
-    path = fmu_cache() / f"{name}_{build_hash(name, root)}.fmu"
-    return cached(path, lambda dest: write_zip(dest, fmu_entries(name, root)))
+def cached_build(name: str, root: Path = ROOT, targets: tuple[str, ...] = ()) -> Path:
+    """The cached FMU of these sources (binaries for this machine and `targets`), built now if there is
+    none: atomically, and once when several processes ask at the same time (fmus/build_cache.py)."""
+    path = fmu_cache() / f"{name}_{build_hash(name, root, targets)}.fmu"
+    return cached(path, lambda dest: write_zip(dest, fmu_entries(name, root, targets)))
 
 
-def cached_library(name: str, sources: dict[str, bytes], units=None, flags: tuple = ()) -> Path:
+def cached_library(name: str, sources: dict[str, bytes], units=None, flags: tuple = (),
+                   platform_name: str | None = None) -> Path:
     """A shared library of `sources` (flat, as an FMU's sources/; translation units `units`, default
-    every .c file) in the build cache beside the FMUs, keyed by their hash, the flags, the compiler and
-    the platform."""
+    every .c file) for a platform (default this machine's) in the build cache beside the FMUs, keyed by
+    their hash, the flags, the compiler and the platform."""
+    target = platform_name or platform_folder()
     units = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
     h = hashlib.sha256(repr((CFLAGS, flags, LIBS, compiler(), platform_folder(), platform.machine(), units)).encode())
+    if target != platform_folder():
+        h.update(repr((target, platforms.command(target), platforms.flags(target, CFLAGS))).encode())
     for file in sorted(sources):
         h.update(file.encode() + b"\0" + sources[file] + b"\0")
-    path = fmu_cache().parent / "libraries" / f"{name}_{h.hexdigest()[:16]}{library_suffix()}"
-    return cached(path, lambda dest: _atomically(dest, lambda tmp: compile_binary(name, sources, tmp, units, flags)))
+    path = fmu_cache().parent / "libraries" / f"{name}_{h.hexdigest()[:16]}{platforms.suffix(target)}"
+    return cached(path, lambda dest: _atomically(dest, lambda tmp: compile_binary(name, sources, tmp, units, flags,
+                                                                                 target)))
 
 
 def sanitized_binary(name: str, root: Path = ROOT) -> Path:

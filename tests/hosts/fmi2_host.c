@@ -18,7 +18,6 @@
    hostile()). Exit status: 0 all went well, 1 an FMI call failed, 2 usage, 3 a rerun differed,
    4 the FMU took a hostile input badly (accepted it and then stepped to a non-finite output, or
    refused it without saying why, or could not go on from a good state after it). */
-#include <dlfcn.h>
 #include <float.h>
 #include <math.h>
 #include <stdarg.h>
@@ -26,6 +25,37 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#ifdef _WIN32
+/* the same host on Windows: a DLL through LoadLibrary, spelled as dlfcn spells it */
+#include <windows.h>
+#define RTLD_NOW 0
+#define RTLD_LOCAL 0
+static void *dlopen(const char *path, int flags)
+{
+    (void)flags;
+    return (void *)LoadLibraryA(path);
+}
+static void *dlsym(void *lib, const char *name)
+{
+    FARPROC f = GetProcAddress((HMODULE)lib, name);
+    void *p;
+    memcpy(&p, &f, sizeof p);
+    return p;
+}
+static int dlclose(void *lib)
+{
+    return !FreeLibrary((HMODULE)lib);
+}
+static const char *dlerror(void)
+{
+    static char text[64];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#else
+#include <dlfcn.h>
+#endif
 
 #include "fmi2FunctionTypes.h"
 
