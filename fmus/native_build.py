@@ -95,7 +95,7 @@ def _source_files(name: str, root: Path, entry_repr: str, seen: tuple) -> dict[s
     model, defines, links = e.native.model, e.native.defines, e.native.links
     native = root / "components" / "native"
     layer = root / "fmus" / "native"
-    files = [layer / "fmi2.c", layer / "instance.c", native / "models" / f"{model}.c",
+    files = [layer / "fmi2.c", layer / "instance.c", layer / "resource_uri.c", native / "models" / f"{model}.c",
              *(native / rel for rel in COMMON + links)]
     headers = sorted(native.glob("*.h")) + sorted((native / "models").glob("*.h")) + sorted(layer.glob("*.h"))
     out = {}

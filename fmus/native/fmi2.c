@@ -14,8 +14,9 @@
    ("<Model>.<call> failed: <Kind>: <text>"). fmi2Fatal is never returned: every failure leaves
    the instance in a defined mode.
 
-   The instance-level checks that any FMI version needs (a restored state's, instance.h) are free
-   of FMI types; the file reader (text_file.h) is the models' own. */
+   The instance-level checks that any FMI version needs (a restored state's, instance.h) and the
+   reading of a resource URI (resource_uri.h) are free of FMI types; the file reader (text_file.h)
+   is the models' own. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -26,6 +27,7 @@
 #include "fmi2Functions.h"
 #include "instance.h"
 #include "model.h"
+#include "resource_uri.h"
 #include "text_file.h"
 
 #ifndef QL_GUID
@@ -124,6 +126,8 @@ static void reset_values(Model *m) {
 /* A resources file (start values, an exported copy's GUID): NULL if there is none; else NULL with
    the reason logged, or its text */
 static char *resource_file(Instance *c, const char *path, int *refused) {
+    *refused = 0;
+    if (!c->resources[0]) return NULL;      /* no resources folder given: `path` is not in one */
     char why[512];
     size_t size;
     QlFileStatus status;
@@ -249,30 +253,6 @@ static int apply_start_values(Instance *c) {
     return j.error == NULL;
 }
 
-/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b (percent escapes decoded, no trailing '/') */
-static char *resource_path(const char *uri) {
-    const char *p = uri ? uri : "";
-    if (starts_with(p, "file://localhost/")) p += 16;
-    else if (starts_with(p, "file:///")) p += 7;
-    else if (starts_with(p, "file:/")) p += 5;
-    else if (starts_with(p, "file:")) p = "";
-    size_t n = strlen(p);
-    char *out = malloc(n + 1), *o = out;
-    if (!out) return NULL;
-    for (; *p; p++) {
-        if (p[0] == '%' && p[1] && p[2]) {
-            char hex[3] = {p[1], p[2], 0};
-            *o++ = (char)strtol(hex, NULL, 16);
-            p += 2;
-        } else {
-            *o++ = *p;
-        }
-    }
-    while (o > out + 1 && o[-1] == '/') o--;
-    *o = '\0';
-    return out;
-}
-
 /* the GUID the host gives must be this binary's, or an exported copy's own (resources/guid.txt) */
 static int guid_accepted(Instance *c, const char *guid) {
     if (guid && strcmp(guid, QL_GUID) == 0) return 1;
@@ -334,14 +314,18 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (functions) c->cb = *functions;
     c->logging_on = loggingOn;
     c->name = malloc(strlen(name ? name : MODEL_IDENTIFIER) + 1);
-    c->resources = resource_path(resources);
-    if (!c->name || !c->resources) {
-        free(c->name);
-        free(c->resources);
+    if (!c->name) {
         free(c);
         return NULL;
     }
     strcpy(c->name, name ? name : MODEL_IDENTIFIER);
+    char why[512];
+    c->resources = ql_resource_path(resources, why, sizeof why);
+    if (!c->resources) {
+        say(c, fmi2Error, "%s.instantiate failed: resource URI '%s': %s", MODEL_IDENTIFIER, resources, why);
+        release(c);
+        return NULL;
+    }
     fresh(c);
     if (type != fmi2CoSimulation) {
         say(c, fmi2Error, "%s.instantiate failed: this FMU is for co-simulation only", MODEL_IDENTIFIER);

@@ -140,3 +140,21 @@ def test_c_host_reaches_the_resources_through_an_escaped_uri(native_fmus, host, 
     assert np.max(np.abs(run["dist.F[1]"] - 10 * times)) < 1e-14
     assert np.max(np.abs(run["dist.M[3]"] + 5 * times)) < 1e-14
     assert np.ptp(run["dist.F[1]"]) > 1.9
+
+
+@pytest.mark.parametrize("uri, why", [
+    ("file:///tmp/a%zz", "'%zz' is not a percent escape (a '%' and two hexadecimal digits)"),
+    ("file:///tmp/a%00b", "'%00' is a NUL byte, which no path holds"),
+    ("file://server/share/resources", "names the host 'server': a folder on another host is reachable on Windows "
+                                      "only (as a UNC path)"),
+    ("https://example.org/resources", "not a file: URI (file:///path, file:/path or file://localhost/path)"),
+])
+def test_a_resource_uri_that_names_no_folder_fails_instantiation(native_fmus, host, uri, why):
+    """fmi2Instantiate returns NULL and says which URI and why, rather than reading a folder that
+    garbage decoded to, or another host's path as a local one."""
+    cmd = host_command(host, native(native_fmus, "ToyGain"), STOP)
+    cmd[3] = uri
+    r = run_bare(cmd)
+    assert r.returncode == 1
+    assert r.stderr.splitlines() == [f"[a] Error logStatusError: ToyGain.instantiate failed: resource URI '{uri}': {why}",
+                                     "fmi2_host: fmi2Instantiate(a) returned NULL"], r.stderr

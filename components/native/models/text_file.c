@@ -11,13 +11,67 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
-#include <unistd.h>
 
-#ifndef O_NONBLOCK
-#define O_NONBLOCK 0               /* where the flag is unknown (Windows) there are no FIFOs to block on */
+#ifdef _WIN32
+/* Our paths are UTF-8; Windows' narrow-character calls would read them in the ANSI code page, which
+   mangles a non-ASCII name, so the name is converted to UTF-16 for the wide-character calls. */
+#define WIN32_LEAN_AND_MEAN
+#include <io.h>
+#include <windows.h>
+
+typedef struct _stat64 FileInfo;
+#ifndef S_ISREG                    /* MSVC has the mode bits but not the POSIX tests */
+#define S_ISREG(m) (((m) & _S_IFMT) == _S_IFREG)
+#define S_ISDIR(m) (((m) & _S_IFMT) == _S_IFDIR)
+#define S_ISCHR(m) (((m) & _S_IFMT) == _S_IFCHR)
 #endif
 
-static const char *kind(const struct stat *st) {
+/* path in UTF-16 (the caller frees it); NULL with errno set when it is not UTF-8 or memory runs out */
+static wchar_t *wide(const char *path) {
+    int n = MultiByteToWideChar(CP_UTF8, MB_ERR_INVALID_CHARS, path, -1, NULL, 0);
+    if (n <= 0) {
+        errno = EILSEQ;
+        return NULL;
+    }
+    wchar_t *out = malloc((size_t)n * sizeof *out);
+    if (!out) errno = ENOMEM;
+    else MultiByteToWideChar(CP_UTF8, MB_ERR_INVALID_CHARS, path, -1, out, n);
+    return out;
+}
+
+static int info_of(const char *path, FileInfo *st) {
+    wchar_t *name = wide(path);
+    int r = name ? _wstat64(name, st) : -1;
+    free(name);
+    return r;
+}
+
+static int open_to_read(const char *path) {
+    wchar_t *name = wide(path);
+    int fd = name ? _wopen(name, _O_RDONLY | _O_BINARY) : -1;
+    free(name);
+    return fd;
+}
+
+#define info_of_open _fstat64
+#define close_open _close
+#define stream_of _fdopen
+#else
+#include <unistd.h>
+
+typedef struct stat FileInfo;
+
+static int info_of(const char *path, FileInfo *st) { return stat(path, st); }
+
+/* opened without blocking: a FIFO's open would wait for a writer */
+static int open_to_read(const char *path) { return open(path, O_RDONLY | O_NONBLOCK); }
+
+#define info_of_open fstat
+#define close_open close
+#define stream_of fdopen
+#endif
+
+static const char *kind(const FileInfo *st) {
     if (S_ISDIR(st->st_mode)) return "a folder";
 #ifdef S_ISFIFO
     if (S_ISFIFO(st->st_mode)) return "a FIFO";
@@ -44,7 +98,7 @@ static void *refuse(QlFileStatus *status, QlFileStatus s, char *why, size_t why_
 }
 
 /* whether st is a regular file within cap; else the reason */
-static int acceptable(const struct stat *st, size_t cap, const char *cap_name, QlFileStatus *status, char *why,
+static int acceptable(const FileInfo *st, size_t cap, const char *cap_name, QlFileStatus *status, char *why,
                       size_t why_size) {
     if (!S_ISREG(st->st_mode))
         return refuse(status, QL_FILE_REFUSED, why, why_size, "not a regular file: %s", kind(st)) != NULL;
@@ -74,26 +128,26 @@ static char *bounded_read(FILE *fh, size_t cap, size_t expected, size_t *size) {
 }
 
 char *ql_read_file(const char *path, size_t cap, const char *cap_name, size_t *size, QlFileStatus *status, char *why, size_t why_size) {
-    struct stat st;
-    if (stat(path, &st) != 0)
+    FileInfo st;
+    if (info_of(path, &st) != 0)
         return refuse(status, errno == ENOENT ? QL_FILE_ABSENT : QL_FILE_REFUSED, why, why_size, "%s", strerror(errno));
     if (!acceptable(&st, cap, cap_name, status, why, why_size)) return NULL;
-    /* opened without blocking, then looked at again: the name may have been given to another file */
-    int fd = open(path, O_RDONLY | O_NONBLOCK);
+    /* opened, then looked at again: the name may have been given to another file */
+    int fd = open_to_read(path);
     if (fd < 0) return refuse(status, QL_FILE_REFUSED, why, why_size, "%s", strerror(errno));
-    if (fstat(fd, &st) != 0) {
+    if (info_of_open(fd, &st) != 0) {
         int err = errno;
-        close(fd);
+        close_open(fd);
         return refuse(status, QL_FILE_REFUSED, why, why_size, "%s", strerror(err));
     }
     if (!acceptable(&st, cap, cap_name, status, why, why_size)) {
-        close(fd);
+        close_open(fd);
         return NULL;
     }
-    FILE *fh = fdopen(fd, "rb");
+    FILE *fh = stream_of(fd, "rb");
     if (!fh) {
         int err = errno;
-        close(fd);
+        close_open(fd);
         return refuse(status, QL_FILE_REFUSED, why, why_size, "%s", strerror(err));
     }
     size_t n = 0;
