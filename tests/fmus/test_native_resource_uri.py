@@ -4,12 +4,17 @@ their form on Linux as on Windows; a folder on another host as a UNC path where 
 it (QL_UNC_PATHS, Windows' default) and refused elsewhere; escapes that are no byte of a path refused."""
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
+from pathlib import Path
+from urllib.parse import quote
 
 import pytest
 
 from support.native_hosts import HOSTS, ROOT, cc
 
+MINGW = "x86_64-w64-mingw32-gcc"
 NULL = "--null"   # the test program's word for a null pointer
 USAGE = "(file:///path, file:/path or file://localhost/path)"
 NOT_AN_ESCAPE = "is not a percent escape (a '%' and two hexadecimal digits)"
@@ -98,3 +103,41 @@ def test_a_folder_on_another_host_is_a_unc_path_where_the_build_allows_it(result
     assert results["unc"][uri] == ("path", ANOTHER_HOST[uri])
     host = uri.removeprefix("file://").split("/")[0]    # as the URI writes it
     assert results["default"][uri] == ("refused", f"names the host '{host}': {ELSEWHERE}")
+
+
+def _wine() -> str:
+    found = shutil.which("wine64") or shutil.which("wine") or next(
+        (p for p in ("/usr/lib/wine/wine64",) if Path(p).is_file()), None)
+    if found is None or shutil.which(MINGW) is None:
+        pytest.fail("wine64 and gcc-mingw-w64-x86-64 are needed: apt-get install wine64 gcc-mingw-w64-x86-64",
+                    pytrace=False)
+    return found
+
+
+@pytest.mark.slow
+def test_windows_reads_a_resource_in_a_non_ascii_folder(tmp_path):
+    """Built with mingw-w64 and run under wine: the folder 'für ø 日本' named by a file:///Z:/... URI
+    (wine's Z: is /) is opened through the UTF-16 calls, its file read, a folder in it refused."""
+    wine = _wine()
+    native = ROOT / "fmus" / "native"
+    models = ROOT / "components" / "native" / "models"
+    program = tmp_path / "resource_read.exe"
+    cmd = [MINGW, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", f"-I{native}", f"-I{models}",
+           HOSTS / "resource_read.c", native / "resource_uri.c", models / "text_file.c", "-o", program]
+    r = subprocess.run(list(map(str, cmd)), capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    folder = tmp_path / "für ø 日本"
+    folder.mkdir()
+    (folder / "start_values.json").write_text('{"k": 1}', encoding="utf-8")
+    (folder / "a folder").mkdir()
+    uri = "file:///Z:" + quote(str(folder))
+
+    def read(name):
+        r = subprocess.run([wine, program, uri, name], capture_output=True, text=True, timeout=120,
+                           env={**os.environ, "WINEDEBUG": "-all"})
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+
+    assert read("start_values.json") == 'read {"k": 1}\n'
+    assert read("a folder") == "refused not a regular file: a folder\n"
+    assert read("none.json") == "absent No such file or directory\n"
