@@ -3,14 +3,17 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The native-FMU tests run C hosts: cc, binutils (readelf, nm), valgrind, and cmake for FMPy's
-# `compile`; the report's test opens it in headless Chromium, and `quadload animate --out X.mp4`
-# needs ffmpeg (tested). As root (CI), install whichever is missing from the Debian packages.
+# `compile`; clang checks the C sources in MSVC's dialect; the report's test opens it in headless
+# Chromium, and `quadload animate --out X.mp4` needs ffmpeg (tested). As root (CI), install whichever is missing from the Debian packages.
 if [ "$(id -u)" = 0 ]; then
   missing=""
   for tool in cc:build-essential readelf:binutils valgrind:valgrind cmake:cmake make:make chromium:chromium \
-              ffmpeg:ffmpeg; do
+              ffmpeg:ffmpeg clang:clang; do
     command -v "${tool%%:*}" >/dev/null 2>&1 || missing="$missing ${tool#*:}"
   done
+  # tests/fmus/test_native_portable_c.py checks the C in MSVC's dialect with clang against wine's MSVC-style
+  # C runtime headers
+  [ -f /usr/include/wine/wine/msvcrt/stdio.h ] || missing="$missing libwine-dev"
   if [ -n "$missing" ]; then
     apt-get update
     DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $missing

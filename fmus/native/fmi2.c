@@ -37,8 +37,15 @@
 #define STATE_MAGIC 0x51534c31u           /* "QLS1" */
 #define RESOURCE_MAX (16u << 20)          /* bytes: start values of thousands of variables fit many times over */
 
-/* How orchestrator/leave.py tells this binary from a pythonfmu one, whose exit-time fault it avoids */
-__attribute__((used)) static const char NATIVE_MARK[] = "quadload native FMU: no Python inside";
+/* How orchestrator/leave.py tells this binary from a pythonfmu one, whose exit-time fault it avoids: by
+   these bytes in the file, which no code reads. External (the build hides it: not exported) so that
+   MSVC's linker, which QL_USED cannot tell, is told to keep it. */
+QL_USED const char ql_native_mark[] = "quadload native FMU: no Python inside";
+#if defined(_MSC_VER) && defined(_M_IX86)
+#pragma comment(linker, "/include:_ql_native_mark")
+#elif defined(_MSC_VER)
+#pragma comment(linker, "/include:ql_native_mark")
+#endif
 
 /* the arrays of the non-Real types (the layout's slots index them) */
 #define INTEGERS(m) ((int *)&(m)->i)
@@ -86,7 +93,7 @@ static void model_log(void *host, QlStatus s, const char *text) {
     emit((Instance *)host, s == QL_WARNING ? fmi2Warning : s == QL_DISCARD ? fmi2Discard : fmi2Error, text);
 }
 
-static fmi2Status say(Instance *c, fmi2Status s, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static fmi2Status say(Instance *c, fmi2Status s, const char *fmt, ...) QL_PRINTF_LIKE(3, 4);
 static fmi2Status say(Instance *c, fmi2Status s, const char *fmt, ...) {
     char text[QL_MESSAGE_MAX + 256];
     va_list ap;

@@ -16,7 +16,7 @@ typedef struct {
     int found;
 } Problems;
 
-static int note(Problems *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int note(Problems *p, const char *fmt, ...) QL_PRINTF_LIKE(2, 3);
 static int note(Problems *p, const char *fmt, ...) {
     if (p->found++) return 1;
     va_list ap;

@@ -22,7 +22,6 @@
 #include "load_law.h"
 #include "trajectory.h"
 
-#define EXPORT __attribute__((visibility("default")))
 /* the load's and the cables' coordinates, ReducedCoords' leading part: what the loop integrates */
 enum { NL = offsetof(ReducedCoords, R_Q) / sizeof(double) };
 
@@ -36,9 +35,10 @@ typedef struct {
 
 /* The load law's thrusts u for the state y at time t; y's load and cable part only */
 static int thrusts(const Loop *L, const ReducedCoords *y, double t, double u[QL_N][3]) {
-    LoadMeasured s = {{0.0}};       /* a, dOmega: unread for accel_source = "model" */
+    LoadMeasured s;                 /* a, dOmega: unread for accel_source = "model" */
     RefSignals d;
     LoadOutputs out;
+    memset(&s, 0, sizeof s);
     v3_copy(y->x_L, s.x);
     v3_copy(y->v_L, s.v);
     QL_COPY(s.R, y->R_L);
@@ -76,7 +76,7 @@ static int step(Loop *L, ReducedVector *s, double t, double h, int hold) {
     for (int stage = 0; stage < 4; stage++) {
         for (int i = 0; i < NL; i++) y.v[i] = stage ? s->v[i] + c[stage] * h * k[stage - 1].v[i] : s->v[i];
         if ((!hold || stage == 0) && !thrusts(L, &y.c, t + c[stage] * h, u)) return 0;
-        rates(L, &y, u, &k[stage]);
+        rates(L, &y, (const double (*)[3])u, &k[stage]);
     }
     double w = h / 6.0;
     for (int i = 0; i < NL; i++) s->v[i] = s->v[i] + w * (k[0].v[i] + 2.0 * k[1].v[i] + 2.0 * k[2].v[i] + k[3].v[i]);
@@ -127,7 +127,7 @@ static int law_params(Loop *L) {
    loop runs `steps` steps of h from t0 (hold: the thrusts held over each); e_x: (steps + 1) x 3, e_x
    at t0 + k h. The Reference is the paper's trajectory, heading along its tangent (its defaults).
    Returns a LOOP_* code, with what went wrong in message (QL_MESSAGE_MAX bytes) when it is not 0. */
-EXPORT int ideal_loop_run(const double *reals, double k_x, double k_v, double k_R, double k_Omega, double k_q,
+QL_EXPORT int ideal_loop_run(const double *reals, double k_x, double k_v, double k_R, double k_Omega, double k_q,
                           double k_omega, double t0, double h, long steps, int hold, double *e_x, char *message) {
     Loop *L = calloc(1, sizeof *L);
     if (!L) return LOOP_OUT_OF_MEMORY;

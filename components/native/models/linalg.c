@@ -41,15 +41,14 @@ static void lu_solve(const double *LU, const double *perm, int n, double *b) {
     }
 }
 
-int ql_solve(double *A, double *b, int n) {
-    double perm[n];
+int ql_solve(double *A, double *b, int n, double *perm) {
     if (lu(A, n, perm)) return 1;
     lu_solve(A, perm, n, b);
     return 0;
 }
 
 int ql_inverse(const double *A, double *Ainv, int n, double *work) {
-    double *LU = work, *perm = work + n * n, col[n];
+    double *LU = work, *perm = work + n * n, *col = perm + n;
     memcpy(LU, A, sizeof(double) * (size_t)(n * n));
     if (lu(LU, n, perm)) return 1;
     for (int j = 0; j < n; j++) {

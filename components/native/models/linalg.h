@@ -4,10 +4,11 @@
 #define QL_LINALG_H
 
 /* A x = b for n x n A (overwritten by its elimination), x replacing b; Gaussian elimination with
-   partial pivoting. 0 ok, 1 when a pivot is exactly zero (numpy.linalg.solve's LinAlgError). */
-int ql_solve(double *A, double *b, int n);
+   partial pivoting; perm: n doubles of scratch. 0 ok, 1 when a pivot is exactly zero (numpy.linalg.solve's
+   LinAlgError). */
+int ql_solve(double *A, double *b, int n, double *perm);
 
-/* Ainv = A^-1 (LU with partial pivoting, as numpy.linalg.inv); work: n*n + n doubles. 0 ok, 1 singular. */
+/* Ainv = A^-1 (LU with partial pivoting, as numpy.linalg.inv); work: n*n + 2n doubles. 0 ok, 1 singular. */
 int ql_inverse(const double *A, double *Ainv, int n, double *work);
 
 /* Eigen-decomposition of a symmetric n x n A by cyclic Jacobi rotations: w the eigenvalues in

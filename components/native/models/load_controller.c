@@ -57,7 +57,8 @@ static int plant_checks(const Reals *r, QlProblemFn problem, void *ctx) {
     for (int k = 0; k < 4; k++)
         if (finite[k]) bad += ql_check_positive(problem, ctx, NAMES[k], x[k], k == 3);
     if (!bad_J) bad += ql_check_inertia(problem, ctx, "J_L", r->J_L);
-    if (!bad_r) bad += ql_check_attachments(problem, ctx, QL_N, r->attach_r);
+    double scratch[QL_ALLOCATION_SCRATCH(QL_N)];
+    if (!bad_r) bad += ql_check_attachments(problem, ctx, QL_N, r->attach_r, scratch);
     return bad + bad_J + bad_r;
 }
 

@@ -29,11 +29,11 @@
 #define MARGIN 1e-12
 
 int load_params(LoadParams *p, const double J_L[3][3]) {
-    double work[12];
+    double work[3 * 3 + 2 * 3], scratch[QL_ALLOCATION_SCRATCH(QL_N)];
     for (int a = 0; a < 3; a++)
         for (int b = 0; b < 3; b++) p->J[a][b] = 0.5 * (J_L[a][b] + J_L[b][a]);
     if (ql_inverse(&p->J[0][0], &p->J_inv[0][0], 3, work)) return LOAD_SINGULAR_INERTIA;
-    ql_allocation_pinv(QL_N, (const double (*)[3])p->r, &p->P_pinv[0][0]);
+    ql_allocation_pinv(QL_N, (const double (*)[3])p->r, &p->P_pinv[0][0], scratch);
     return LOAD_OK;
 }
 
@@ -185,7 +185,7 @@ static void allocate(const LoadParams *p, const Reference *ref, Flow *f, int k, 
 static void advance(const LoadParams *p, Flow *f, int k, Cables *c) {
     double a[3] = {0.0, 0.0, 0.0}, torque[3] = {0.0, 0.0, 0.0}, t[3], y[3], JOm[NC][3], gyro[3], rate[9];
     for (int j = 0; j < QL_N; j++) {
-        const double (*q)[3] = c->q[j];                         /* q_j's series, order 1 */
+        const double (*q)[3] = (const double (*)[3])c->q[j];    /* q_j's series, order 1 */
         double s = 0.0, *m = c->mu[k][j];
         for (int e = 0; e < 3; e++) {                           /* dot(q, mu~): Cauchy per component, then summed */
             double pc = 0.0;

@@ -17,6 +17,8 @@
 
 #include <stddef.h>
 
+#include "portable.h"
+
 #define QL_STRING_MAX 1024     /* longest String value, terminator included */
 #define QL_MESSAGE_MAX 2048
 
@@ -96,12 +98,10 @@ void model_free(Model *m);
 
 /* Record "<text>" with its kind as the failure, and return its status: QL_DISCARD for a
    numerical error (a rejected step the host may retry from a saved state), else QL_ERROR. */
-QlStatus ql_fail(Model *m, QlErrorKind kind, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+QlStatus ql_fail(Model *m, QlErrorKind kind, const char *fmt, ...) QL_PRINTF_LIKE(3, 4);
 
 /* ql_fail(QL_PARAMETER_ERROR, "parameter '<name>': <text>") */
-QlStatus ql_parameter_error(Model *m, const char *name, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+QlStatus ql_parameter_error(Model *m, const char *name, const char *fmt, ...) QL_PRINTF_LIKE(3, 4);
 
 /* Sub-steps one communication step may take (components/plant/params.py MAX_SUBSTEPS) */
 #define QL_MAX_SUBSTEPS 10000000L
@@ -112,7 +112,7 @@ QlStatus ql_parameter_error(Model *m, const char *name, const char *fmt, ...)
 QlStatus ql_substeps(Model *m, double h, double sub, const char *param, long *count);
 
 /* Log a warning now. */
-void ql_warn(Model *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void ql_warn(Model *m, const char *fmt, ...) QL_PRINTF_LIKE(2, 3);
 
 /* Python's repr(float): shortest round-trip digits, "1.0", "1e-05", "nan", "inf", "-inf". */
 #define QL_REPR_MAX 32

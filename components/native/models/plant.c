@@ -35,8 +35,7 @@ typedef struct {
     double h_stable;
 } Built;
 
-static int report(QlProblemFn problem, void *ctx, const char *name, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
+static int report(QlProblemFn problem, void *ctx, const char *name, const char *fmt, ...) QL_PRINTF_LIKE(4, 5);
 
 static int report(QlProblemFn problem, void *ctx, const char *name, const char *fmt, ...) {
     char text[QL_MESSAGE_MAX];
@@ -116,7 +115,8 @@ static int check_plant(const Model *m, QlProblemFn problem, void *ctx, Built *ou
     }
     if (!J_L_bad) bad += ql_check_inertia(problem, ctx, "J_L", (const double (*)[3])m->r.J_L);
     if (!J_Q_bad) bad += ql_check_inertia(problem, ctx, "J_Q", (const double (*)[3])m->r.J_Q);
-    if (!r_bad) bad += ql_check_attachments(problem, ctx, N, m->r.attach_r);
+    double scratch[QL_ALLOCATION_SCRATCH(N)];
+    if (!r_bad) bad += ql_check_attachments(problem, ctx, N, m->r.attach_r, scratch);
     return bad;
 }
 

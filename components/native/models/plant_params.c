@@ -81,7 +81,7 @@ static void allocation_matrix(int n, const double r[][3], double *P) {
     }
 }
 
-int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3]) {
+int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3], double *scratch) {
     for (int j = 0; j < n; j++)
         for (int a = 0; a < 3; a++)
             if (!isfinite(r[j][a])) {
@@ -94,7 +94,7 @@ int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[]
         problem(ctx, "attach[j].r", text);
         return 1;
     }
-    double P[6 * 3 * n], work[6 * 3 * n], s[6];
+    double *P = scratch, *work = scratch + 6 * 3 * n, s[6];
     allocation_matrix(n, r, P);
     ql_singular_values(P, 6, 3 * n, s, work);
     int rank = 0;
@@ -111,9 +111,9 @@ void ql_principal(const double J[][3], double I[3], double V[][3]) {
     ql_sym_eigen(&J[0][0], 3, I, &V[0][0], work);
 }
 
-void ql_allocation_pinv(int n, const double r[][3], double *P_pinv) {
+void ql_allocation_pinv(int n, const double r[][3], double *P_pinv, double *scratch) {
     int cols = 3 * n;
-    double P[6 * cols], PPt[36], inv[36], work[36 + 6];
+    double *P = scratch, PPt[36], inv[36], work[36 + 2 * 6];
     allocation_matrix(n, r, P);
     for (int a = 0; a < 6; a++)
         for (int b = 0; b < 6; b++) {

@@ -14,8 +14,14 @@ int ql_check_positive(QlProblemFn problem, void *ctx, const char *name, double x
 /* finite, symmetric to 1e-9 of its scale, positive definite ("eigenvalues are [...]") */
 int ql_check_inertia(QlProblemFn problem, void *ctx, const char *name, const double J[][3]);
 
-/* attach[j].r: finite, n >= 3, and the 6 x 3n allocation matrix P of rank 6 (singular values > 1e-9) */
-int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3]);
+/* The scratch, in doubles, of ql_check_attachments and ql_allocation_pinv for n cables: the 6 x 3n
+   allocation matrix P and as much again (the caller's, sized by its layout: C89 and MSVC have no
+   variable-length arrays) */
+#define QL_ALLOCATION_SCRATCH(n) (2 * 6 * 3 * (n))
+
+/* attach[j].r: finite, n >= 3, and the 6 x 3n allocation matrix P of rank 6 (singular values > 1e-9);
+   scratch: QL_ALLOCATION_SCRATCH(n) doubles */
+int ql_check_attachments(QlProblemFn problem, void *ctx, int n, const double r[][3], double *scratch);
 
 /* Block.param_vector's "must be a finite number, got <x>" */
 int ql_check_finite(QlProblemFn problem, void *ctx, const char *name, double x);
@@ -40,7 +46,8 @@ int ql_check_compression(QlProblemFn problem, void *ctx, const CompressionEpisod
    naming the first 4 non-finite outputs in interface order */
 QlStatus ql_plant_outputs_finite(Model *m, const Reals *o, double t);
 
-/* P^T (P P^T)^-1, 3n x 6 row-major (components/control/load.py LoadLaw); P of rank 6 */
-void ql_allocation_pinv(int n, const double r[][3], double *P_pinv);
+/* P^T (P P^T)^-1, 3n x 6 row-major (components/control/load.py LoadLaw); P of rank 6;
+   scratch: QL_ALLOCATION_SCRATCH(n) doubles */
+void ql_allocation_pinv(int n, const double r[][3], double *P_pinv, double *scratch);
 
 #endif

@@ -95,8 +95,9 @@ static int physical_problems(const Reals *r, QlProblemFn problem, void *ctx) {
         if (isfinite(values[k])) bad += ql_check_positive(problem, ctx, names[k], values[k], k == 3);
     if (!bad_J_L) bad += ql_check_inertia(problem, ctx, "J_L", (const double (*)[3])r->J_L);
     if (!bad_J_Q) bad += ql_check_inertia(problem, ctx, "J_Q", (const double (*)[3])r->J_Q);
+    double scratch[QL_ALLOCATION_SCRATCH(N)];
     if (all_finite(&r->attach_r[0][0], 3 * N))
-        bad += ql_check_attachments(problem, ctx, N, (const double (*)[3])r->attach_r);
+        bad += ql_check_attachments(problem, ctx, N, (const double (*)[3])r->attach_r, scratch);
     return bad;
 }
 
@@ -329,9 +330,10 @@ static void reduced_system(const ReducedParams *p, const ReducedCoords *s, const
 
 /* Solve A x = b in place; an exactly singular pivot (impossible for a finite state: each cable's
    block -L hat(q) + q q^T is invertible for |q| = 1 and the rest is a mass matrix) only arises from
-   a non-finite state, so the solution is NaN and the outputs' finiteness check names it. */
+   a non-finite state, so the solution is NaN and the outputs' finiteness check names it. n <= NS. */
 static void solve_or_nan(double *A, double *b, int n) {
-    if (ql_solve(A, b, n) != 0)
+    double perm[NS];
+    if (ql_solve(A, b, n, perm) != 0)
         for (int i = 0; i < n; i++) b[i] = NAN;
 }
 

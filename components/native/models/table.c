@@ -29,7 +29,7 @@ typedef struct {
     int width;                 /* how many columns */
 } Problem;
 
-static int bad(Problem *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int bad(Problem *p, const char *fmt, ...) QL_PRINTF_LIKE(2, 3);
 static int bad(Problem *p, const char *fmt, ...) {
     int at = snprintf(p->text, p->size, "%s: ", p->path);
     if (at < 0 || (size_t)at >= p->size) return 1;

@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L    /* stat, fstat, open with O_NONBLOCK, fdopen: POSIX beyond C99 */
 
 #include "text_file.h"
+#include "portable.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -33,7 +34,7 @@ static const char *kind(const struct stat *st) {
 }
 
 static void *refuse(QlFileStatus *status, QlFileStatus s, char *why, size_t why_size, const char *fmt, ...)
-    __attribute__((format(printf, 5, 6)));
+    QL_PRINTF_LIKE(5, 6);
 static void *refuse(QlFileStatus *status, QlFileStatus s, char *why, size_t why_size, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
