@@ -17,6 +17,8 @@ import pytest
 from fmus.native_build import fmi_headers, source_files
 from fmus.registry import FMUS
 
+pytestmark = pytest.mark.xdist_group("test_native_portable_c")   # the compiles once, on one worker
+
 MODELS = (*FMUS, "Plant_n3")            # every model, and one of another layout (QL_N = 3)
 STRICT = ("-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Wvla", "-fsyntax-only")
 MSVC = ("--target=x86_64-pc-windows-msvc", "-fms-compatibility", *STRICT, "-D__attribute__(x)=__attribute__is_not_MSVC")
