@@ -1,10 +1,11 @@
 """Build the registered FMUs: ``python -m fmus.build --out DIR [--only NAME ...] [--quadrotors N ...]
-[--flavour native|python]``.
+[--flavour native|python] [--platforms host|all|installed|LIST] [--sanitized]``.
 
 native (default): the component's C model behind the FMI 2.0 C layer, with its sources
 (fmus/native_build.py); what other tools import. python: pythonfmu around the Python block
 (fmus/python_build.py), the way to change the physics in Python and still export it. Both write
-DIR/<Name>.fmu, byte-reproducible.
+DIR/<Name>.fmu, byte-reproducible. A native FMU carries the binary of this machine's platform and,
+with --platforms, those of others (fmus/platforms.py: win64, aarch64-linux, cross-compiled).
 """
 from __future__ import annotations
 

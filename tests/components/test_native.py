@@ -37,7 +37,7 @@ def test_the_cache_key_follows_the_source(tmp_path, monkeypatch):
 
 
 def test_a_compile_error_names_the_model_and_the_line(tmp_path):
-    with pytest.raises(NativeUnavailable, match=r"compiling the k FMU failed:\n.*k\.c:1"):
+    with pytest.raises(NativeUnavailable, match=r"compiling the k FMU for linux64 failed:\n.*k\.c:1"):
         compile_binary("k", {"k.c": b"int broken( {\n"}, tmp_path / "out" / "k.so")
     assert not (tmp_path / "out").exists()   # no partial library left behind
 

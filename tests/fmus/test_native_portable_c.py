@@ -24,8 +24,6 @@ STRICT = ("-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Wvla", "-fsy
 MSVC = ("--target=x86_64-pc-windows-msvc", "-fms-compatibility", *STRICT, "-D__attribute__(x)=__attribute__is_not_MSVC")
 WINE_CRT = Path("/usr/include/wine/wine")           # msvcrt/ (the C runtime), windows/ (sal.h, which it includes)
 NOT_IN_MSVC = ("unistd.h", "dirent.h", "strings.h", "pthread.h", "dlfcn.h", "sys/time.h", "sys/mman.h")
-# the file reader's POSIX calls (open, fstat, S_ISREG) get their Windows spelling with its UTF-16 file names
-MSVC_LATER = {"text_file.c"}
 
 
 def _tool(name: str, package: str) -> str:
@@ -59,17 +57,17 @@ def _syntax(cmd: list[str], folder: Path, files: list[str]) -> str:
 
 @pytest.fixture(scope="module")
 def compilers(tmp_path_factory):
-    """The two compile commands: (dialect, command, files it skips)."""
+    """The two compile commands by dialect."""
     crt = _wine_crt()
     poison = _poisoned(tmp_path_factory.mktemp("not_in_msvc"))
     msvc = [_tool("clang", "clang"), *MSVC, "-isystem", str(poison), "-isystem", str(crt / "msvcrt"),
             "-isystem", str(crt / "windows")]
-    return {"gcc -std=c99": ([_tool("gcc", "build-essential"), *STRICT], set()), "MSVC": (msvc, MSVC_LATER)}
+    return {"gcc -std=c99": [_tool("gcc", "build-essential"), *STRICT], "MSVC": msvc}
 
 
 def _check_all(compilers, folders: dict[str, Path]) -> dict[tuple[str, str], str]:
-    jobs = {(name, dialect): (cmd, folder, sorted(f.name for f in folder.glob("*.c") if f.name not in skip))
-            for name, folder in folders.items() for dialect, (cmd, skip) in compilers.items()}
+    jobs = {(name, dialect): (cmd, folder, sorted(f.name for f in folder.glob("*.c")))
+            for name, folder in folders.items() for dialect, cmd in compilers.items()}
     with ThreadPoolExecutor(2) as pool:
         done = {key: pool.submit(_syntax, *job) for key, job in jobs.items()}
     return {key: future.result() for key, future in done.items()}

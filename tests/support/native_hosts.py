@@ -11,6 +11,7 @@ import csv
 import functools
 import io
 import os
+import shutil
 import subprocess
 import tomllib
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ from typing import NamedTuple
 
 import fmpy
 import numpy as np
+import pytest
 from fmpy import read_model_description
 
 from orchestrator.patterns import match
@@ -225,3 +227,57 @@ def fmpy_run(fmu: Native, stop: float, step: float = STEP) -> tuple[np.ndarray, 
     slave.freeInstance()
     data = np.array(rows, dtype=float).reshape(n + 1, len(outs))
     return np.arange(n + 1) * step, {v.name: data[:, j] for j, v in enumerate(outs)}
+
+
+# -- the other platforms: the host cross-compiled, run under wine (win64) and qemu-user (aarch64-linux)
+CROSS_HOST = {"win64": ("x86_64-w64-mingw32-gcc", "gcc-mingw-w64-x86-64", ".exe", ("-D__USE_MINGW_ANSI_STDIO=1",)),
+              "aarch64-linux": ("aarch64-linux-gnu-gcc", "gcc-aarch64-linux-gnu", "", ("-ldl",))}
+AARCH64_ROOT = Path("/usr/aarch64-linux-gnu")        # Debian libc6-dev-arm64-cross: qemu-user's library root
+
+
+def wine64() -> str:
+    """wine's 64-bit loader (Debian wine64 puts it beside wineserver, off PATH)."""
+    found = shutil.which("wine64") or next((p for p in ("/usr/lib/wine/wine64",) if Path(p).is_file()), None)
+    if not found:
+        pytest.fail("wine64 is not installed (Debian package wine64); scripts/setup.sh installs it when run as root",
+                    pytrace=False)
+    return found
+
+
+def compile_cross_host(folder: Path, target: str) -> Path:
+    """fmi2_host.c for `target`, with the same warnings as at home; mingw's own printf and strtod, so
+    that doubles are written and read exactly as glibc does."""
+    compiler, package, suffix, extra = CROSS_HOST[target]
+    if shutil.which(compiler) is None:
+        pytest.fail(f"{compiler} is not installed (Debian package {package}); scripts/setup.sh installs it when run "
+                    "as root", pytrace=False)
+    (folder / target).mkdir(exist_ok=True)
+    out = folder / target / f"fmi2_host{suffix}"
+    cmd = [compiler, "-std=c99", "-D_POSIX_C_SOURCE=200809L", "-O2", "-Wall", "-Wextra", "-Werror",
+           str(HOSTS / "fmi2_host.c"), "-o", str(out), f"-I{FMI_HEADERS}", *extra]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, f"{' '.join(cmd)}\n{r.stderr}"
+    return out
+
+
+class Emulators:
+    """How to run a host built for another platform here: qemu-user with the aarch64 C library, and
+    wine with a prefix of its own (each run starts wine's server, about 2.5 s; close ends what is left)."""
+
+    def __init__(self, prefix: Path):
+        self.env = {**os.environ, "WINEDEBUG": "-all", "WINEPREFIX": str(prefix)}
+        self._wine = False
+
+    def command(self, target: str, host: Path, binary: Path, args) -> list[str]:
+        if target == "aarch64-linux":
+            if shutil.which("qemu-aarch64") is None or not (AARCH64_ROOT / "lib").is_dir():
+                pytest.fail("qemu-aarch64 and the aarch64 C library are needed (Debian packages qemu-user, "
+                            "libc6-dev-arm64-cross); scripts/setup.sh installs them when run as root", pytrace=False)
+            return ["qemu-aarch64", "-L", str(AARCH64_ROOT), str(host), str(binary), *map(str, args)]
+        self._wine = True
+        return [wine64(), str(host), "Z:" + str(binary), *map(str, args)]   # wine's Z: is /
+
+    def close(self):
+        if self._wine:
+            subprocess.run([str(Path(wine64()).with_name("wineserver")), "-k"], env=self.env, stdin=subprocess.DEVNULL,
+                           capture_output=True, timeout=60)

@@ -1,0 +1,100 @@
+"""Every model's binaries for the other platforms (fmus/platforms.py), run: the suite's C host,
+compiled for win64 (mingw-w64) and aarch64-linux, drives each binary under wine and qemu-user through
+the whole calling sequence, with the state saved halfway, restored and deserialised into a fresh
+instance (fmi2_host.c), and its every output is compared with the linux64 binary's run. The binaries
+come from the build cache (scripts/test.sh builds them as set-up, `--platforms installed`); a
+second build of one per platform is byte for byte the first."""
+from __future__ import annotations
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from fmus.native_build import cached_library, compile_binary, fmu_cache, source_files
+from fmus.platforms import PLATFORMS
+from fmus.registry import FMUS
+from support.native_hosts import (Emulators, compile_cross_host, compile_fmi2_host, host_command, host_csv, native,
+                                  outputs)
+
+pytestmark = pytest.mark.xdist_group("test_native_platforms")   # one wine server, on one worker
+
+CROSS = ("win64", "aarch64-linux")
+STOP = 0.05               # s: 50 steps, the state saved at the 25th (1 s: the slow test)
+# wine takes about 2.5 s to start: by default two models under it, every model in the slow suite
+WINE_BY_DEFAULT = ("ToyGain", "Plant")
+WATCHDOG = 120            # s per run: qemu runs the Plant about 20 times slower than the machine
+
+
+@pytest.fixture(scope="module")
+def hosts(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("cross_hosts")
+    return {"linux64": compile_fmi2_host(folder), **{t: compile_cross_host(folder, t) for t in CROSS}}
+
+
+@pytest.fixture(scope="module")
+def emulators():
+    """wine's prefix lives beside the build cache: made once per machine (about 8 s), not per run"""
+    e = Emulators(fmu_cache().parent / "wine")
+    yield e
+    e.close()
+
+
+def cross_binary(name: str, target: str):
+    return cached_library(f"{name}_{target}", source_files(name), platform_name=target)
+
+
+def runs(native_fmus, hosts, emulators, name: str, stop: float, targets=CROSS) -> dict[str, dict[str, np.ndarray]]:
+    """Every output of the host's run of `name` on linux64 and each of `targets`, by platform."""
+    fmu = native(native_fmus, name)
+    cmd = host_command(hosts["linux64"], fmu, stop)
+    got = {}
+    for target in ("linux64", *targets):
+        argv = cmd if target == "linux64" else emulators.command(target, hosts[target], cross_binary(name, target),
+                                                                 cmd[2:])
+        r = subprocess.run(argv, capture_output=True, text=True, timeout=WATCHDOG, env=emulators.env)
+        assert r.returncode == 0, f"{name} on {target}: exit {r.returncode}\n{r.stderr[-3000:]}"
+        got[target] = host_csv(fmu, r.stdout)[1]
+    return got
+
+
+def differences(got) -> dict[str, float]:
+    """The largest |difference| from linux64 over every output and sample, by platform."""
+    return {t: max(float(np.max(np.abs(got[t][k] - got["linux64"][k]))) for k in got["linux64"])
+            for t in got if t != "linux64"}
+
+
+# What the platforms' C libraries make of the elementary functions the models call: mingw's msvcrt
+# rounds sin, cos and exp differently from glibc in the last bit now and then (the paper disturbance's
+# terms at some t; the Plant's rotations after some 0.2 s); glibc on aarch64 is glibc. Bit identity
+# everywhere is the elementary-functions issue's work; until then a model named here may differ on
+# that platform (its figures are printed), and any other must be bit-identical.
+LIBM_DIFFERS = {"win64": {"Disturbance", "Plant"}}
+
+
+def check(name: str, got, stop: float) -> None:
+    diff = differences(got)
+    print(f"\n{name}: largest difference from linux64 over {stop} s: {diff}")
+    for target, d in diff.items():
+        assert d == 0.0 or name in LIBM_DIFFERS.get(target, ()), (name, target, diff)
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_every_platform_runs_the_calling_sequence_as_linux64(native_fmus, hosts, emulators, name):
+    targets = CROSS if name in WINE_BY_DEFAULT else ("aarch64-linux",)
+    check(name, runs(native_fmus, hosts, emulators, name, STOP, targets), STOP)
+
+
+@pytest.mark.parametrize("target", CROSS)
+def test_a_cross_build_is_byte_for_byte_the_cached_one(tmp_path, target):
+    """Reproducible: the same sources compiled again, in another folder, give the same bytes (the
+    Plant: the most code; every model's in the slow suite)."""
+    again = compile_binary("Plant", source_files("Plant"), tmp_path / f"Plant{PLATFORMS[target].suffix}",
+                           platform_name=target)
+    assert again.read_bytes() == cross_binary("Plant", target).read_bytes()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", FMUS)
+def test_one_second_on_every_platform(native_fmus, hosts, emulators, name):
+    check(name, runs(native_fmus, hosts, emulators, name, 1.0), 1.0)
