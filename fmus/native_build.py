@@ -29,7 +29,7 @@ from .archive import write_zip
 from .build_cache import cached
 from .description import model_description
 from .layout import header, layout
-from . import platforms
+from . import macho, platforms
 from .registry import entry, make_block
 from .toolchain import NativeUnavailable, cache_dir, compiler
 
@@ -115,6 +115,11 @@ def _source_files(name: str, root: Path, entry_repr: str, seen: tuple) -> dict[s
     return out
 
 
+def _identifier(sources: dict[str, bytes]) -> str:
+    line = next(x for x in sources["model_layout.h"].decode().splitlines() if x.startswith("#define MODEL_IDENTIFIER"))
+    return line.split('"')[1]
+
+
 def guid_of(sources: dict[str, bytes]) -> str:
     line = next(x for x in sources["model_layout.h"].decode().splitlines() if x.startswith("#define QL_GUID"))
     return line.split('"')[1].strip("{}")
@@ -133,11 +138,17 @@ def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None,
             (src / file).write_bytes(data)
         c_files = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
         # compiled from the folder by bare names: the binary holds no path of this machine
-        cmd = [*platforms.command(target), *platforms.flags(target, CFLAGS), *flags, f"-I{fmi_headers()}", "-I.",
-               "-o", "out.so", *c_files, *LIBS]
-        r = subprocess.run(cmd, cwd=src, capture_output=True, text=True)
-        if r.returncode:
-            raise NativeUnavailable(f"compiling the {name} FMU for {target} failed:\n{r.stderr.strip()}")
+        cmd = [*platforms.command(target), *platforms.flags(target, CFLAGS), *flags, f"-I{fmi_headers()}", "-I."]
+        slices = platforms.slices(target)
+        for k, slice_target in enumerate(slices or [None]):
+            # a universal binary's slices, each for its target, named as macOS loads a plug-in: @rpath/<id>.dylib
+            where = ["-target", slice_target, f"-Wl,-install_name,@rpath/{_identifier(sources)}.dylib"] if slice_target else []
+            out = f"out{k}.so" if slice_target else "out.so"
+            r = subprocess.run([*cmd, *where, "-o", out, *c_files, *LIBS], cwd=src, capture_output=True, text=True)
+            if r.returncode:
+                raise NativeUnavailable(f"compiling the {name} FMU for {target} failed:\n{r.stderr.strip()}")
+        if slices:
+            (src / "out.so").write_bytes(macho.fat([(src / f"out{k}.so").read_bytes() for k in range(len(slices))]))
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src / "out.so", dest)
     return dest
@@ -179,7 +190,7 @@ def build_hash(name: str, root: Path = ROOT, targets: tuple[str, ...] = ()) -> s
     h.update(repr((compiler(), platform_folder(), platform.machine(), LIBS)).encode())
     others = [p for p in dict.fromkeys(targets) if p != platform_folder()]
     if others:
-        h.update(repr([(p, platforms.command(p), platforms.flags(p, CFLAGS)) for p in others]).encode())
+        h.update(repr([platforms.key(p, CFLAGS) for p in others]).encode())
     return h.hexdigest()[:16]
 
 
@@ -224,7 +235,7 @@ def cached_library(name: str, sources: dict[str, bytes], units=None, flags: tupl
     units = sorted(units if units is not None else (f for f in sources if f.endswith(".c")))
     h = hashlib.sha256(repr((CFLAGS, flags, LIBS, compiler(), platform_folder(), platform.machine(), units)).encode())
     if target != platform_folder():
-        h.update(repr((target, platforms.command(target), platforms.flags(target, CFLAGS))).encode())
+        h.update(repr(platforms.key(target, CFLAGS)).encode())
     for file in sorted(sources):
         h.update(file.encode() + b"\0" + sources[file] + b"\0")
     path = fmu_cache().parent / "libraries" / f"{name}_{h.hexdigest()[:16]}{platforms.suffix(target)}"

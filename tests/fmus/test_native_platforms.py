@@ -6,6 +6,7 @@ come from the build cache (scripts/test.sh builds them as set-up, `--platforms i
 second build of one per platform is byte for byte the first."""
 from __future__ import annotations
 
+import shutil
 import subprocess
 
 import numpy as np
@@ -21,8 +22,8 @@ pytestmark = pytest.mark.xdist_group("test_native_platforms")   # one wine serve
 
 CROSS = ("win64", "aarch64-linux")
 STOP = 0.05               # s: 50 steps, the state saved at the 25th (1 s: the slow test)
-# wine takes about 2.5 s to start: by default two models under it, every model in the slow suite
-WINE_BY_DEFAULT = ("ToyGain", "Plant")
+# wine takes about 2.5 s to start: by default the Plant under it, every model in the slow suite
+WINE_BY_DEFAULT = ("Plant",)
 WATCHDOG = 120            # s per run: qemu runs the Plant about 20 times slower than the machine
 
 
@@ -85,16 +86,73 @@ def test_every_platform_runs_the_calling_sequence_as_linux64(native_fmus, hosts,
     check(name, runs(native_fmus, hosts, emulators, name, STOP, targets), STOP)
 
 
-@pytest.mark.parametrize("target", CROSS)
-def test_a_cross_build_is_byte_for_byte_the_cached_one(tmp_path, target):
+def test_a_cross_build_is_byte_for_byte_the_cached_one(tmp_path):
     """Reproducible: the same sources compiled again, in another folder, give the same bytes (the
-    Plant: the most code; every model's in the slow suite)."""
-    again = compile_binary("Plant", source_files("Plant"), tmp_path / f"Plant{PLATFORMS[target].suffix}",
-                           platform_name=target)
-    assert again.read_bytes() == cross_binary("Plant", target).read_bytes()
+    Plant's DLL: the most code, and a link timestamp to keep out; every model on every platform in the
+    slow suite)."""
+    again = compile_binary("Plant", source_files("Plant"), tmp_path / "Plant.dll", platform_name="win64")
+    assert again.read_bytes() == cross_binary("Plant", "win64").read_bytes()
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", FMUS)
 def test_one_second_on_every_platform(native_fmus, hosts, emulators, name):
     check(name, runs(native_fmus, hosts, emulators, name, 1.0), 1.0)
+
+
+# -- darwin64: one universal Mach-O, which nothing here runs; its structure, read with LLVM's tools --------
+# the linker defines these in every dylib beside what the sources export
+MACHO_LINKER_SYMBOLS = {"__mh_dylib_header", "___dso_handle"}
+DARWIN_SLICES = {"x86_64": "10.15", "arm64": "11.0"}
+
+
+def llvm(tool: str, *args) -> str:
+    found = shutil.which(f"llvm-{tool}-14") or shutil.which(f"llvm-{tool}")
+    if found is None:
+        pytest.fail(f"llvm-{tool} is not installed (Debian package llvm-14, which clang brings); scripts/setup.sh "
+                    "installs clang when run as root", pytrace=False)
+    r = subprocess.run([found, *map(str, args)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def linux_exports(native_fmus, name: str) -> set[str]:
+    """What the linux64 binary exports (nothing but the fmi2 functions: test_native_host_c.py)."""
+    listing = subprocess.run(["nm", "-D", "--defined-only", str(native(native_fmus, name).binary)], capture_output=True,
+                             text=True, check=True).stdout
+    return {line.split()[-1] for line in listing.splitlines()}
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_the_win64_dll_exports_what_linux64_does_and_imports_only_the_windows_runtime(native_fmus, name):
+    binary = cross_binary(name, "win64")
+    exports = {line.split(":", 1)[1].strip() for line in llvm("readobj", "--coff-exports", binary).splitlines()
+               if line.strip().startswith("Name:")}
+    assert exports == linux_exports(native_fmus, name)
+    imports = [line.split(":", 1)[1].strip() for line in llvm("readobj", "--coff-imports", binary).splitlines()
+               if line.strip().startswith("Name:")]
+    assert imports == ["KERNEL32.dll", "msvcrt.dll"]
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_the_darwin_binary_is_universal_and_needs_only_libsystem(native_fmus, name):
+    binary = cross_binary(name, "darwin64")
+    assert llvm("lipo", "-info", binary).split("are:")[1].split() == list(DARWIN_SLICES)
+    libraries = [line.split()[0] for line in llvm("otool", "-L", binary).splitlines()[1:]]
+    assert libraries == [f"@rpath/{name}.dylib", "/usr/lib/libSystem.B.dylib"]    # its own name, then what it loads
+    fmi2 = {f"_{f}" for f in linux_exports(native_fmus, name)}    # Mach-O prefixes C names with "_"
+    for arch, minimum in DARWIN_SLICES.items():
+        exported = {line.split()[-1] for line in llvm("nm", "-gU", f"--arch={arch}", binary).splitlines()}
+        assert exported == fmi2 | MACHO_LINKER_SYMBOLS, (arch, exported ^ (fmi2 | MACHO_LINKER_SYMBOLS))
+        headers = llvm("objdump", "--macho", f"--arch={arch}", "--private-headers", binary)
+        build = headers[headers.index("LC_BUILD_VERSION"):].split("ntools")[0]
+        assert "platform macos" in build and f"minos {minimum}\n" in build, build
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("target", ["win64", "aarch64-linux", "darwin64"])
+def test_every_cross_build_is_byte_for_byte_the_cached_one(tmp_path, target):
+    for name in FMUS:
+        again = compile_binary(name, source_files(name), tmp_path / f"{name}{PLATFORMS[target].suffix}",
+                               platform_name=target)
+        assert again.read_bytes() == cross_binary(name, target).read_bytes(), name
