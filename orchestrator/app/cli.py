@@ -145,6 +145,8 @@ def _export(args) -> int:
     result = export_scenario(args.scenario, args.out, args.set, args.fmus, on_notice=_note, force=args.force)
     for w in result.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
+    for platforms, names in result.platforms().items():
+        _note(f"{', '.join(names)}: binaries for {', '.join(platforms) or 'no platform'}")
     for path in sorted({*result.fmus.values(), result.osp, result.ssp}):
         print(path)
     return 0

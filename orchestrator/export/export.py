@@ -5,6 +5,8 @@ so the export knows no more of the models than the orchestrator does.
 """
 from __future__ import annotations
 
+import zipfile
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +30,17 @@ class Export:
     ssp: Path
     structure: object  # the SystemStructure exported
     warnings: list[str] = field(default_factory=list)
+
+    def platforms(self) -> dict[tuple[str, ...], list[str]]:
+        """The platforms the FMU copies carry binaries for (the folders under binaries/), with the
+        copies that carry each set, in name order."""
+        carried: dict[tuple[str, ...], list[str]] = {}
+        for path in sorted(set(self.fmus.values())):
+            with zipfile.ZipFile(path) as z:
+                folders = tuple(sorted({n.split("/")[1] for n in z.namelist()
+                                        if n.startswith("binaries/") and n.count("/") >= 2}))
+            carried.setdefault(folders, []).append(path.name)
+        return carried
 
 
 def _warnings(structure) -> list[str]:

@@ -258,3 +258,23 @@ def test_exporting_an_fmu_with_a_1_5_gib_entry_stays_within_300_mb(registered_fm
     assert r.returncode == 0, r.stderr
     peak_kib = int(r.stdout.split()[-1])
     assert peak_kib < 300 * 1024, f"peak RSS {peak_kib} KiB"
+
+
+def test_an_export_carries_every_platform_its_fmus_were_built_for_and_says_which(quadload, tmp_path):
+    """FMUs built for every platform (fmus.build --platforms all): each copy keeps every binary, passes
+    FMPy's validation, and the export names the platforms."""
+    from fmus.native_build import build_native
+    from fmus.platforms import PLATFORMS
+    fmus = tmp_path / "fmus"
+    for name in ("ToyGain", "ToyIntegrator"):
+        build_native(name, fmus, targets=tuple(PLATFORMS))
+    rc, out, err = quadload("export", SCENARIOS / "toy_multirate.toml", "--out", tmp_path / "export", "--fmus", fmus)
+    assert rc == 0, err
+    every = ", ".join(sorted(PLATFORMS))
+    assert f"quadload: note: ToyGain.fmu, ToyIntegrator_fast.fmu, ToyIntegrator_source.fmu: binaries for {every}" \
+        in err.splitlines()
+    copy = tmp_path / "export" / "ToyGain.fmu"
+    with zipfile.ZipFile(copy) as z:
+        assert sorted(n for n in z.namelist() if n.startswith("binaries/")) == [
+            f"binaries/{p}/ToyGain{PLATFORMS[p].suffix}" for p in sorted(PLATFORMS)]
+    assert validate(copy) == []
