@@ -8,22 +8,26 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy import extract, read_model_description
 
-from fmus.native_build import cached_library, compile_binary, fmu_cache, source_files
+from fmus.native_build import build_native, cached_library, compile_binary, fmu_cache, source_files
 from fmus.platforms import PLATFORMS
 from fmus.registry import FMUS
-from support.native_hosts import (Emulators, compile_cross_host, compile_fmi2_host, host_command, host_csv, native,
-                                  outputs)
+from support.native_hosts import (Emulators, Native, compile_cross_host, compile_fmi2_host, host_command, host_csv,
+                                  native)
+from support.scenarios import SCENARIOS
 
 pytestmark = pytest.mark.xdist_group("test_native_platforms")   # one wine server, on one worker
 
 CROSS = ("win64", "aarch64-linux")
 STOP = 0.05               # s: 50 steps, the state saved at the 25th (1 s: the slow test)
-# wine takes about 2.5 s to start: by default the Plant under it, every model in the slow suite
-WINE_BY_DEFAULT = ("Plant",)
+# wine takes about 2.5 s to start: by default only the exported Plant runs under it (below), every
+# model in the slow suite
+WINE_BY_DEFAULT: tuple[str, ...] = ()
 WATCHDOG = 120            # s per run: qemu runs the Plant about 20 times slower than the machine
 
 
@@ -73,17 +77,17 @@ def differences(got) -> dict[str, float]:
 LIBM_DIFFERS = {"win64": {"Disturbance", "Plant"}}
 
 
-def check(name: str, got, stop: float) -> None:
+def check(label: str, model: str, got, stop: float) -> None:
     diff = differences(got)
-    print(f"\n{name}: largest difference from linux64 over {stop} s: {diff}")
+    print(f"\n{label}: largest difference from linux64 over {stop} s: {diff}")
     for target, d in diff.items():
-        assert d == 0.0 or name in LIBM_DIFFERS.get(target, ()), (name, target, diff)
+        assert d == 0.0 or model in LIBM_DIFFERS.get(target, ()), (label, target, diff)
 
 
 @pytest.mark.parametrize("name", FMUS)
 def test_every_platform_runs_the_calling_sequence_as_linux64(native_fmus, hosts, emulators, name):
     targets = CROSS if name in WINE_BY_DEFAULT else ("aarch64-linux",)
-    check(name, runs(native_fmus, hosts, emulators, name, STOP, targets), STOP)
+    check(name, name, runs(native_fmus, hosts, emulators, name, STOP, targets), STOP)
 
 
 def test_a_cross_build_is_byte_for_byte_the_cached_one(tmp_path):
@@ -97,7 +101,7 @@ def test_a_cross_build_is_byte_for_byte_the_cached_one(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", FMUS)
 def test_one_second_on_every_platform(native_fmus, hosts, emulators, name):
-    check(name, runs(native_fmus, hosts, emulators, name, 1.0), 1.0)
+    check(name, name, runs(native_fmus, hosts, emulators, name, 1.0), 1.0)
 
 
 # -- darwin64: one universal Mach-O, which nothing here runs; its structure, read with LLVM's tools --------
@@ -156,3 +160,64 @@ def test_every_cross_build_is_byte_for_byte_the_cached_one(tmp_path, target):
         again = compile_binary(name, source_files(name), tmp_path / f"{name}{PLATFORMS[target].suffix}",
                                platform_name=target)
         assert again.read_bytes() == cross_binary(name, target).read_bytes(), name
+
+
+# -- exported FMUs: their binaries read the copy's resources (its GUID, its start values) through the URI
+# a host on the platform gives: file:///Z:/... under wine
+EXPORTED = ("paper_disturbed", "toy_fault", "toy_loop")    # every model but PlantReduced, in exported copies
+
+
+def export_copies(tmp_path_factory, scenarios, models) -> dict[str, Native]:
+    """Every FMU copy of the exports of `scenarios`, from FMUs of `models` built for every platform, extracted."""
+    from orchestrator.export import export_scenario
+    fmus = tmp_path_factory.mktemp("every_platform")
+    for name in models:
+        build_native(name, fmus, targets=tuple(PLATFORMS))
+    copies = {}
+    for scenario in scenarios:
+        export = export_scenario(SCENARIOS / f"{scenario}.toml", tmp_path_factory.mktemp(scenario), [], fmus)
+        for path in sorted(set(export.fmus.values())):
+            copies[path.stem] = Native(path.stem, path, Path(extract(str(path), unzipdir=str(
+                tmp_path_factory.mktemp(path.stem)))))
+    return copies
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory) -> dict[str, Native]:
+    return export_copies(tmp_path_factory, EXPORTED, FMUS)
+
+
+def exported_runs(copy: Native, hosts, emulators, stop: float) -> dict[str, dict[str, np.ndarray]]:
+    """A copy run on every platform with its own start values (nothing set by the host)."""
+    args = host_command(hosts["linux64"], copy, stop, given={})[2:]
+    got = {}
+    for target in ("linux64", *CROSS):
+        binary = copy.unzipdir / "binaries" / target / f"{copy.identifier}{PLATFORMS[target].suffix}"
+        if target == "linux64":
+            argv = [hosts["linux64"], binary, *args]
+        else:
+            where = list(args)
+            if target == "win64":
+                where[1] = "file:///Z:" + (copy.unzipdir / "resources").as_posix()    # wine's Z: is /
+            argv = emulators.command(target, hosts[target], binary, where)
+        r = subprocess.run(list(map(str, argv)), capture_output=True, text=True, timeout=WATCHDOG, env=emulators.env)
+        assert r.returncode == 0, f"{copy.name} on {target}: exit {r.returncode}\n{r.stderr[-3000:]}"
+        got[target] = host_csv(copy, r.stdout)[1]
+    return got
+
+
+def test_an_exported_plant_reads_its_resources_on_every_platform(tmp_path_factory, hosts, emulators):
+    """plant_hover's exported Plant: its binaries accept only the copy's own GUID, which they read from
+    resources/guid.txt, and start where its start_values.json says (the hover of the scenario, not the
+    model's defaults): the same outputs on every platform."""
+    copy = export_copies(tmp_path_factory, ("plant_hover",), ("Plant",))["Plant"]
+    got = exported_runs(copy, hosts, emulators, STOP)
+    check("Plant (exported)", "Plant", got, STOP)
+    assert (copy.unzipdir / "resources" / "start_values.json").is_file()
+
+
+@pytest.mark.slow
+def test_every_exported_copy_one_second_on_every_platform(exported, hosts, emulators):
+    for name, copy in sorted(exported.items()):
+        model = read_model_description(str(copy.unzipdir)).modelName
+        check(f"{name} (a copy of {model})", model, exported_runs(copy, hosts, emulators, 1.0), 1.0)
