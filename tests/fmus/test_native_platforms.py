@@ -70,11 +70,12 @@ def differences(got) -> dict[str, float]:
 
 
 # What the platforms' C libraries make of the elementary functions the models call: mingw's msvcrt
-# rounds sin, cos and exp differently from glibc in the last bit now and then (the paper disturbance's
-# terms at some t; the Plant's rotations after some 0.2 s); glibc on aarch64 is glibc. Bit identity
-# everywhere is the elementary-functions issue's work; until then a model named here may differ on
-# that platform (its figures are printed), and any other must be bit-identical.
-LIBM_DIFFERS = {"win64": {"Disturbance", "Plant"}}
+# rounds sin, cos, exp and atan2 differently from glibc in the last bit now and then (the paper
+# disturbance's terms, the Reference's trajectory at some t: measured 5.6e-17 N and 7.1e-15 over 1 s;
+# the Plant's rotations, reported at 9.6e-13 after 1 s on other inputs); glibc on aarch64 is glibc.
+# Bit identity everywhere is the elementary-functions issue's work; until then a model named here may
+# differ on that platform (its figures are printed), and any other must be bit-identical.
+LIBM_DIFFERS = {"win64": {"Disturbance", "Plant", "Reference"}}
 
 
 def check(label: str, model: str, got, stop: float) -> None:
@@ -101,7 +102,8 @@ def test_a_cross_build_is_byte_for_byte_the_cached_one(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", FMUS)
 def test_one_second_on_every_platform(native_fmus, hosts, emulators, name):
-    check(name, name, runs(native_fmus, hosts, emulators, name, 1.0), 1.0)
+    stop = 0.4 if name == "ToyFaulty" else 1.0      # ToyFaulty fails on purpose at its fail_time, 0.5 s
+    check(name, name, runs(native_fmus, hosts, emulators, name, stop), stop)
 
 
 # -- darwin64: one universal Mach-O, which nothing here runs; its structure, read with LLVM's tools --------
