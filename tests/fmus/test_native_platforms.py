@@ -166,7 +166,15 @@ def test_every_cross_build_is_byte_for_byte_the_cached_one(tmp_path, target):
 
 # -- exported FMUs: their binaries read the copy's resources (its GUID, its start values) through the URI
 # a host on the platform gives: file:///Z:/... under wine
-EXPORTED = ("paper_disturbed", "toy_fault", "toy_loop")    # every model but PlantReduced, in exported copies
+EXPORTED = ("paper_disturbed", "toy_fault", "toy_loop")    # every model but PlantReduced, in exported copies,
+# and PlantReduced, in plant_hover's hover (its cables inextensible: no initial lengths to give)
+REDUCED_HOVER = """stop_time = 1.0
+step = 0.001
+[instances.plant]
+model = "PlantReduced"
+parameters = { "init.load.x" = [0.0, 0.0, 1.0] }
+inputs = { "quad[*].f" = 12.31155, "quad[*].M[*]" = 0.0, "dist.*" = 0.0 }
+"""
 
 
 def export_copies(tmp_path_factory, scenarios, models) -> dict[str, Native]:
@@ -177,7 +185,8 @@ def export_copies(tmp_path_factory, scenarios, models) -> dict[str, Native]:
         build_native(name, fmus, targets=tuple(PLATFORMS))
     copies = {}
     for scenario in scenarios:
-        export = export_scenario(SCENARIOS / f"{scenario}.toml", tmp_path_factory.mktemp(scenario), [], fmus)
+        path = scenario if isinstance(scenario, Path) else SCENARIOS / f"{scenario}.toml"
+        export = export_scenario(path, tmp_path_factory.mktemp(path.stem), [], fmus)
         for path in sorted(set(export.fmus.values())):
             copies[path.stem] = Native(path.stem, path, Path(extract(str(path), unzipdir=str(
                 tmp_path_factory.mktemp(path.stem)))))
@@ -186,7 +195,9 @@ def export_copies(tmp_path_factory, scenarios, models) -> dict[str, Native]:
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> dict[str, Native]:
-    return export_copies(tmp_path_factory, EXPORTED, FMUS)
+    reduced = tmp_path_factory.mktemp("reduced") / "reduced_hover.toml"
+    reduced.write_text(REDUCED_HOVER)
+    return export_copies(tmp_path_factory, (*EXPORTED, reduced), FMUS)
 
 
 def exported_runs(copy: Native, hosts, emulators, stop: float) -> dict[str, dict[str, np.ndarray]]:
