@@ -142,7 +142,8 @@ def compile_binary(name: str, sources: dict[str, bytes], dest: Path, units=None,
         slices = platforms.slices(target)
         for k, slice_target in enumerate(slices or [None]):
             # a universal binary's slices, each for its target, named as macOS loads a plug-in: @rpath/<id>.dylib
-            where = ["-target", slice_target, f"-Wl,-install_name,@rpath/{_identifier(sources)}.dylib"] if slice_target else []
+            where = ["-target", slice_target, f"-Wl,-install_name,@rpath/{_identifier(sources)}.dylib"] \
+                if slice_target else []
             out = f"out{k}.so" if slice_target else "out.so"
             r = subprocess.run([*cmd, *where, "-o", out, *c_files, *LIBS], cwd=src, capture_output=True, text=True)
             if r.returncode:

@@ -128,7 +128,8 @@ static char *bounded_read(FILE *fh, size_t cap, size_t expected, size_t *size) {
     return buf;
 }
 
-char *ql_read_file(const char *path, size_t cap, const char *cap_name, size_t *size, QlFileStatus *status, char *why, size_t why_size) {
+char *ql_read_file(const char *path, size_t cap, const char *cap_name, size_t *size, QlFileStatus *status, char *why,
+                   size_t why_size) {
     FileInfo st;
     if (info_of(path, &st) != 0)
         return refuse(status, errno == ENOENT ? QL_FILE_ABSENT : QL_FILE_REFUSED, why, why_size, "%s", strerror(errno));
