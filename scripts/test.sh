@@ -8,8 +8,8 @@ cd "$(dirname "$0")/.."
 # compile the project's modules, and pytest its test modules, again
 unset PYTHONDONTWRITEBYTECODE
 bash scripts/setup.sh
-# compiling is set-up, as for the main job: a later run finds these in the cache (keyed by source); the
-# sanitized binaries are those the hostile-input tests load
-.venv/bin/python -m fmus.build --out build/fmus --quadrotors 3 5 6 7 8 --sanitized > /dev/null
-.venv/bin/python -m fmus.build --out build/fmus --platforms installed > /dev/null
+# compiling is set-up, as for the main job: a later run finds these in the cache (keyed by source). Every
+# FMU carries the binaries of every platform whose cross compiler is installed; the sanitized binaries
+# are those the hostile-input tests load
+.venv/bin/python -m fmus.build --out build/fmus --quadrotors 3 5 6 7 8 --sanitized --platforms installed > /dev/null
 exec .venv/bin/python -m pytest -q "$@"

@@ -17,7 +17,7 @@ from fmpy import extract, read_model_description
 from fmus.native_build import build_native, cached_library, compile_binary, fmu_cache, source_files
 from fmus.platforms import PLATFORMS
 from fmus.registry import FMUS
-from support.native_hosts import (Emulators, Native, compile_cross_host, compile_fmi2_host, host_command, host_csv,
+from support.native_hosts import (STEP, Emulators, Native, compile_cross_host, compile_fmi2_host, host_command, host_csv,
                                   native)
 from support.scenarios import SCENARIOS
 
@@ -74,15 +74,25 @@ def differences(got) -> dict[str, float]:
 # disturbance's terms, the Reference's trajectory at some t: measured 5.6e-17 N and 7.1e-15 over 1 s;
 # the Plant's rotations, reported at 9.6e-13 after 1 s on other inputs); glibc on aarch64 is glibc.
 # Bit identity everywhere is the elementary-functions issue's work; until then a model named here may
-# differ on that platform (its figures are printed), and any other must be bit-identical.
+# differ on that platform, within what last-bit differences can make (libm_bound), and any other must be
+# bit-identical.
 LIBM_DIFFERS = {"win64": {"Disturbance", "Plant", "Reference"}}
+ULPS_PER_STEP = 4         # a libm result 1-2 ulp off (mingw's sin/cos up to 2), on a few terms of one output
+
+
+def libm_bound(got, stop: float) -> float:
+    """What last-bit differences of libm can make of the outputs: ULPS_PER_STEP ulp of the largest
+    output per step, added up over the run's steps (the models are stable, so none grows faster)."""
+    scale = max(1.0, max(float(np.max(np.abs(v))) for v in got["linux64"].values()))
+    return round(stop / STEP) * ULPS_PER_STEP * np.finfo(float).eps * scale
 
 
 def check(label: str, model: str, got, stop: float) -> None:
     diff = differences(got)
     print(f"\n{label}: largest difference from linux64 over {stop} s: {diff}")
     for target, d in diff.items():
-        assert d == 0.0 or model in LIBM_DIFFERS.get(target, ()), (label, target, diff)
+        allowed = libm_bound(got, stop) if model in LIBM_DIFFERS.get(target, ()) else 0.0
+        assert d <= allowed, (label, target, diff, allowed)
 
 
 @pytest.mark.parametrize("name", FMUS)

@@ -12,7 +12,7 @@ from urllib.parse import quote
 
 import pytest
 
-from support.native_hosts import HOSTS, ROOT, cc
+from support.native_hosts import HOSTS, ROOT, cc, wine64
 
 MINGW = "x86_64-w64-mingw32-gcc"
 NULL = "--null"   # the test program's word for a null pointer
@@ -106,12 +106,10 @@ def test_a_folder_on_another_host_is_a_unc_path_where_the_build_allows_it(result
 
 
 def _wine() -> str:
-    found = shutil.which("wine64") or shutil.which("wine") or next(
-        (p for p in ("/usr/lib/wine/wine64",) if Path(p).is_file()), None)
-    if found is None or shutil.which(MINGW) is None:
-        pytest.fail("wine64 and gcc-mingw-w64-x86-64 are needed: apt-get install wine64 gcc-mingw-w64-x86-64",
-                    pytrace=False)
-    return found
+    if shutil.which(MINGW) is None:
+        pytest.fail(f"{MINGW} is not installed (Debian package gcc-mingw-w64-x86-64); scripts/setup.sh installs it "
+                    "when run as root", pytrace=False)
+    return wine64()
 
 
 @pytest.mark.slow
